@@ -1,0 +1,17 @@
+"""Actuators: brushed DC motor and piezoelectric bending actuators."""
+
+from wingbeat.actuators.dc_motor import DCMotor
+from wingbeat.actuators.piezo import (
+    BendingActuator,
+    Layer,
+    LinearPiezoActuator,
+    sinusoidal_voltage,
+)
+
+__all__ = [
+    "BendingActuator",
+    "DCMotor",
+    "Layer",
+    "LinearPiezoActuator",
+    "sinusoidal_voltage",
+]

@@ -1,5 +1,11 @@
-"""Structural checks: material table and wing root bending strength."""
+"""Structural checks: material table, wing root bending strength and flexure hinges."""
 
+from wingbeat.structures.flexure import (
+    Flexure,
+    flexure_yield_radius,
+    flexure_yield_radius_from_stress,
+    minimum_flexure_length,
+)
 from wingbeat.structures.materials import Material, material, materials
 from wingbeat.structures.strength import (
     WingStrength,
@@ -9,10 +15,14 @@ from wingbeat.structures.strength import (
 )
 
 __all__ = [
+    "Flexure",
     "Material",
     "WingStrength",
+    "flexure_yield_radius",
+    "flexure_yield_radius_from_stress",
     "material",
     "materials",
+    "minimum_flexure_length",
     "minimum_thickness",
     "sheet_bending_stress",
     "wing_root_strength",

@@ -1,0 +1,375 @@
+"""Pseudo-rigid-body flexure hinges of polymer or metal sheet.
+
+After Yan, Wood, Avadhanula, Sitti & Fearing, "Towards flapping wing control for a
+micromechanical flying insect", ICRA 2001, Sec. on flexure joints, eqs. (1)–(3). A
+flexure is a short, thin strip of length ``l``, width ``w`` and thickness ``t``
+joining two rigid links. It is modelled as a pin joint with a torsional spring of
+stiffness ``κ = E I / l``, ``I = w t³ / 12``, bent into a circular arc of radius
+``ρ = l / α`` when the joint turns through the flexure angle ``α``.
+
+Because ``w ≫ t`` the strip bends as a plate: the width-wise strain is suppressed,
+so the peak bending stress along the length is (eq. 1)
+
+    σ = E t / (2 (1 − ν²) ρ),
+
+with a width-wise stress ``ν σ``. The von Mises stress of that biaxial state is
+``σ √(1 − ν + ν²)``; setting it to the yield strength ``S_Y = E ε_Y`` gives the
+smallest radius the flexure can be bent to without yielding (eq. 2)
+
+    ρ_Y = t √(1 − ν + ν²) / (2 (1 − ν²) ε_Y),
+
+and, for a joint whose links close to the angle ``θ`` between them (flexure angle
+``α = π − θ``), the shortest flexure that does not yield (eq. 3)
+
+    l_min = ρ_Y (π − θ) = t (π − θ) √(1 − ν + ν²) / (2 (1 − ν²) ε_Y).
+
+Large-deflection shortening, shear, fatigue and creep are not modelled.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+from wingbeat.errors import DesignError
+from wingbeat.structures.materials import Material
+from wingbeat.structures.materials import material as _lookup_material
+
+__all__ = [
+    "Flexure",
+    "flexure_yield_radius",
+    "flexure_yield_radius_from_stress",
+    "minimum_flexure_length",
+]
+
+
+def _positive(key: str, value: object, unit: str) -> float:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not (math.isfinite(value) and value > 0)
+    ):
+        raise DesignError(key, value, "must be positive and finite", f"a float > 0 {unit}")
+    return float(value)
+
+
+def _poisson(key: str, value: object) -> float:
+    v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    if v is None or not (math.isfinite(v) and 0.0 <= v < 0.5):
+        raise DesignError(key, value, "invalid Poisson's ratio", "0 <= nu < 0.5 [-]")
+    return float(v)
+
+
+def _yield_strain(key: str, value: object) -> float:
+    v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    if v is None or not (math.isfinite(v) and 0.0 < v < 1.0):
+        raise DesignError(key, value, "invalid yield strain", "0 < eps_Y < 1 [-] (0.0014 = 0.14 %)")
+    return float(v)
+
+
+def _joint_angle(key: str, value: object) -> float:
+    v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    if v is None or not (math.isfinite(v) and 0.0 < v <= math.pi):
+        raise DesignError(
+            key, value, "invalid joint angle", "0 < theta <= pi [rad] (angle between the links)"
+        )
+    return float(v)
+
+
+def _biaxial_factor(nu: float) -> float:
+    """``√(1 − ν + ν²) / (1 − ν²)``: von Mises and plate factor of eqs. (2)–(3) [-]."""
+    return math.sqrt(1.0 - nu + nu * nu) / (1.0 - nu * nu)
+
+
+def flexure_yield_radius(thickness: float, poissons_ratio: float, yield_strain: float) -> float:
+    """Smallest bend radius before yield, strain form of eq. (2) of Yan et al. (2001).
+
+    ``ρ_Y = t √(1 − ν + ν²) / (2 (1 − ν²) ε_Y)``.
+
+    Parameters
+    ----------
+    thickness : float
+        Flexure thickness t [m], > 0.
+    poissons_ratio : float
+        ν [-], 0 ≤ ν < 0.5.
+    yield_strain : float
+        Uniaxial yield strain ε_Y = S_Y / E [-], 0 < ε_Y < 1.
+
+    Returns
+    -------
+    float
+        Yield radius ρ_Y [m].
+
+    Raises
+    ------
+    DesignError
+        If an argument is out of range (key = the argument name).
+    """
+    t = _positive("thickness", thickness, "[m]")
+    nu = _poisson("poissons_ratio", poissons_ratio)
+    eps = _yield_strain("yield_strain", yield_strain)
+    return t * _biaxial_factor(nu) / (2.0 * eps)
+
+
+def flexure_yield_radius_from_stress(
+    thickness: float, youngs_modulus: float, yield_strength: float, poissons_ratio: float
+) -> float:
+    """Smallest bend radius before yield, stress form of eq. (2) of Yan et al. (2001).
+
+    ``ρ_Y = E t √(1 − ν + ν²) / (2 (1 − ν²) S_Y)``; identical to
+    :func:`flexure_yield_radius` with ``ε_Y = S_Y / E``.
+
+    Parameters
+    ----------
+    thickness : float
+        Flexure thickness t [m], > 0.
+    youngs_modulus : float
+        E [Pa], > 0.
+    yield_strength : float
+        Uniaxial yield strength S_Y [Pa], > 0 and < E.
+    poissons_ratio : float
+        ν [-], 0 ≤ ν < 0.5.
+
+    Returns
+    -------
+    float
+        Yield radius ρ_Y [m].
+
+    Raises
+    ------
+    DesignError
+        If an argument is out of range (key = the argument name).
+    """
+    t = _positive("thickness", thickness, "[m]")
+    e = _positive("youngs_modulus", youngs_modulus, "[Pa]")
+    s_y = _positive("yield_strength", yield_strength, "[Pa]")
+    nu = _poisson("poissons_ratio", poissons_ratio)
+    if s_y >= e:
+        raise DesignError(
+            "yield_strength", yield_strength, "must be below youngs_modulus", f"< {e} [Pa]"
+        )
+    return e * t * _biaxial_factor(nu) / (2.0 * s_y)
+
+
+def minimum_flexure_length(
+    thickness: float, joint_angle: float, poissons_ratio: float, yield_strain: float
+) -> float:
+    """Shortest flexure that closes a joint to ``joint_angle`` without yielding, eq. (3).
+
+    ``l_min = t (π − θ) √(1 − ν + ν²) / (2 (1 − ν²) ε_Y)`` (Yan et al. 2001), i.e.
+    the yield radius times the flexure angle ``α = π − θ``.
+
+    Parameters
+    ----------
+    thickness : float
+        Flexure thickness t [m], > 0.
+    joint_angle : float
+        Angle θ between the two links at the joint's extreme position [rad],
+        0 < θ ≤ π (θ = π: links straight, flexure unbent).
+    poissons_ratio : float
+        ν [-], 0 ≤ ν < 0.5.
+    yield_strain : float
+        Uniaxial yield strain ε_Y [-], 0 < ε_Y < 1.
+
+    Returns
+    -------
+    float
+        Minimum flexure length l_min [m].
+
+    Raises
+    ------
+    DesignError
+        If an argument is out of range (key = the argument name).
+
+    Examples
+    --------
+    The paper's steel flexure (AISI 302, ε_Y = 0.14 %, t = 12.5 µm, θ = 40°), with
+    ν = 0.3 (the paper does not state ν; it quotes 10.3 mm):
+
+    >>> import math
+    >>> round(minimum_flexure_length(12.5e-6, math.radians(40), 0.3, 0.0014) * 1e3, 2)
+    10.65
+    """
+    theta = _joint_angle("joint_angle", joint_angle)
+    return flexure_yield_radius(thickness, poissons_ratio, yield_strain) * (math.pi - theta)
+
+
+@dataclass(frozen=True)
+class Flexure:
+    """A thin rectangular flexure hinge as a pin joint plus torsional spring.
+
+    Pseudo-rigid-body model of Yan et al. (2001): stiffness ``κ = E I / l`` with
+    ``I = w t³ / 12``, uniform curvature ``1/ρ = α / l`` at flexure angle ``α``.
+
+    Parameters
+    ----------
+    length : float
+        Flexure length l (gap between the links) [m], > 0.
+    width : float
+        Flexure width w (along the hinge axis) [m], > 0.
+    thickness : float
+        Flexure thickness t [m], > 0.
+    youngs_modulus : float
+        E [Pa], > 0.
+    poissons_ratio : float
+        ν [-], 0 ≤ ν < 0.5.
+    yield_strain : float or None, optional
+        Uniaxial yield strain ε_Y = S_Y / E [-], 0 < ε_Y < 1. Needed only by
+        :attr:`yield_radius` and :attr:`max_angle`. Default None.
+    plate : bool, optional
+        If True, :attr:`stiffness` uses the plate modulus ``E / (1 − ν²)``
+        (width-wise strain fully suppressed). Default False: ``κ = E I / l`` as in
+        Yan et al. (2001), who use the plate factor only in the stress (eq. 1).
+
+    Raises
+    ------
+    DesignError
+        If a value is out of range (key ``flexure.<field>``).
+    """
+
+    length: float
+    width: float
+    thickness: float
+    youngs_modulus: float
+    poissons_ratio: float
+    yield_strain: float | None = None
+    plate: bool = False
+
+    def __post_init__(self) -> None:
+        for fld, unit in (
+            ("length", "[m]"),
+            ("width", "[m]"),
+            ("thickness", "[m]"),
+            ("youngs_modulus", "[Pa]"),
+        ):
+            object.__setattr__(self, fld, _positive(f"flexure.{fld}", getattr(self, fld), unit))
+        object.__setattr__(
+            self, "poissons_ratio", _poisson("flexure.poissons_ratio", self.poissons_ratio)
+        )
+        if self.yield_strain is not None:
+            object.__setattr__(
+                self, "yield_strain", _yield_strain("flexure.yield_strain", self.yield_strain)
+            )
+        if not isinstance(self.plate, bool):
+            raise DesignError("flexure.plate", self.plate, "must be a bool", "True or False")
+
+    @classmethod
+    def from_material(
+        cls,
+        material: Material | str,
+        length: float,
+        width: float,
+        thickness: float,
+        poissons_ratio: float,
+        yield_strain: float | None = None,
+        plate: bool = False,
+    ) -> Flexure:
+        """Flexure of a material from the table (``structures/materials.toml``).
+
+        The table holds E and a strength but no Poisson's ratio, so ``poissons_ratio``
+        is required. If ``yield_strain`` is None and the material's strength is a
+        yield strength, ``ε_Y = S_Y / E`` is used; for an ultimate-tensile strength
+        it stays None (pass it explicitly).
+
+        Parameters
+        ----------
+        material : Material or str
+            The material, or its table key (e.g. ``"polyimide_kapton"``).
+        length, width, thickness : float
+            Flexure dimensions [m], > 0.
+        poissons_ratio : float
+            ν [-], 0 ≤ ν < 0.5.
+        yield_strain : float or None, optional
+            ε_Y [-]; see above. Default None.
+        plate : bool, optional
+            Use the plate modulus in :attr:`stiffness`. Default False.
+
+        Returns
+        -------
+        Flexure
+        """
+        mat = _lookup_material(material) if isinstance(material, str) else material
+        if not isinstance(mat, Material):
+            raise DesignError("material", material, "must be a Material or a table key")
+        if yield_strain is None and mat.strength_kind == "yield":
+            yield_strain = mat.strength / mat.youngs_modulus
+        return cls(
+            length=length,
+            width=width,
+            thickness=thickness,
+            youngs_modulus=mat.youngs_modulus,
+            poissons_ratio=poissons_ratio,
+            yield_strain=yield_strain,
+            plate=plate,
+        )
+
+    @property
+    def second_moment(self) -> float:
+        """Second moment of area about the bending axis, ``w t³ / 12`` [m^4]."""
+        return self.width * self.thickness**3 / 12.0
+
+    @property
+    def bending_modulus(self) -> float:
+        """Modulus used in :attr:`stiffness`: E, or ``E / (1 − ν²)`` if ``plate`` [Pa]."""
+        if self.plate:
+            return self.youngs_modulus / (1.0 - self.poissons_ratio**2)
+        return self.youngs_modulus
+
+    @property
+    def stiffness(self) -> float:
+        """Torsional stiffness of the pseudo-rigid-body joint, ``κ = E I / l`` [N m/rad]."""
+        return self.bending_modulus * self.second_moment / self.length
+
+    def torque(self, angle):
+        """Restoring torque ``−κ α`` [N m] at flexure angle ``angle`` α [rad] (array-safe)."""
+        return -self.stiffness * angle
+
+    def potential(self, angle):
+        """Elastic energy ``½ κ α²`` [J] at flexure angle ``angle`` α [rad] (array-safe)."""
+        return 0.5 * self.stiffness * angle**2
+
+    def max_stress(self, angle):
+        """Peak bending stress along the length at flexure angle α, eq. (1) [Pa].
+
+        ``σ = E t / (2 (1 − ν²) ρ)`` with ``ρ = l / |α|`` (plate form, whatever
+        ``plate`` is). The width-wise stress is ``ν σ``; the von Mises stress is
+        ``σ √(1 − ν + ν²)``.
+
+        Parameters
+        ----------
+        angle : float or array
+            Flexure angle α (how far the joint has turned from straight) [rad];
+            sign ignored.
+
+        Returns
+        -------
+        float or array
+            σ [Pa].
+        """
+        if isinstance(angle, numbers.Real) and not math.isfinite(angle):
+            raise DesignError("angle", angle, "must be finite", "a float [rad]")
+        nu = self.poissons_ratio
+        return (
+            self.youngs_modulus
+            * self.thickness
+            * abs(angle)
+            / (2.0 * (1.0 - nu * nu) * self.length)
+        )
+
+    def _need_yield_strain(self) -> float:
+        if self.yield_strain is None:
+            raise DesignError(
+                "flexure.yield_strain", None, "needed for the yield limit", "0 < eps_Y < 1 [-]"
+            )
+        return self.yield_strain
+
+    @property
+    def yield_radius(self) -> float:
+        """Smallest bend radius before yield ρ_Y, eq. (2) [m]; needs ``yield_strain``."""
+        return flexure_yield_radius(self.thickness, self.poissons_ratio, self._need_yield_strain())
+
+    @property
+    def max_angle(self) -> float:
+        """Largest flexure angle before yield, ``α_Y = l / ρ_Y`` [rad]; needs ``yield_strain``."""
+        return self.length / self.yield_radius
