@@ -35,5 +35,10 @@ CASES: dict[str, Case] = {
         "Rayman, Jawad & Vejdani: DC motor + gears + crank-slider wind-tunnel flapper (1 DOF)",
         "wingbeat.cases.apparatus",
     ),
+    "drag-parity": Case(
+        "drag-parity",
+        "Sreetharan & Wood: Drag PARITy differential, passive wing rotation, wing-cut trials",
+        "wingbeat.cases.drag_parity",
+    ),
 }
 DEFAULT_CASE = "apparatus"

@@ -1,4 +1,4 @@
-"""The ``wingbeat`` command line: ``cases``, ``check`` and ``run``.
+"""The ``wingbeat`` command line: ``cases``, ``check``, ``run`` and ``calibrate``.
 
 Bad input (missing file, TOML syntax, unknown key, wrong unit, impossible
 geometry, non-finite value) prints one line on stderr and exits with code 2;
@@ -73,10 +73,7 @@ def check_cmd(
     except WingbeatError as exc:
         raise _fail(exc) from None
     d = resolved.design
-    print(
-        f"{resolved.source}: valid {d.meta.kind} design '{name}' "
-        f"(gear ratio {resolved.gear_ratio:g}, {d.operating.voltage:g} V)"
-    )
+    print(f"{resolved.source}: valid {d.meta.kind} design '{name}' ({resolved.describe()})")
 
 
 @app.command("run")
@@ -98,12 +95,12 @@ def run_cmd(
     except WingbeatError as exc:
         raise _fail(exc) from None
 
-    from wingbeat.reports import crank_drive as report
     from wingbeat.reports.io import write_outputs
 
+    report = _report_module(resolved.design.meta.kind)
     out_dir = out if out is not None else Path("wingbeat-out") / name
     with _err.status("running…") as status:
-        run = report.run_crank_drive(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
+        run = report.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
         summary = report.summary(run)
         rows = []
         if case is not None:
@@ -120,6 +117,36 @@ def run_cmd(
     else:
         _print_summary(summary, rows, out_dir, len(written))
     if not summary.get("converged", True):
+        raise typer.Exit(code=1)
+
+
+def _report_module(kind: str):
+    """The reports module that runs designs of ``kind``."""
+    if kind == "drag-parity":
+        from wingbeat.reports import drag_parity
+
+        return drag_parity
+    from wingbeat.reports import crank_drive
+
+    return crank_drive
+
+
+@app.command("calibrate")
+def calibrate_cmd(
+    case: Annotated[str, typer.Argument(help="Bundled case name.")],
+) -> None:
+    """Rerun a case's calibration of the values its paper leaves out; prints TOML lines."""
+    from wingbeat.cases import CASES
+
+    if case not in CASES:
+        raise _fail(DesignFileError(f"{case}: not a bundled case ({', '.join(CASES)})"))
+    mod = CASES[case].load_module()
+    if not hasattr(mod, "calibrate"):
+        raise _fail(DesignFileError(f"{case}: this case has no calibrated values"))
+    with _err.status(f"{case}: calibrating (a few minutes)…"):
+        result = mod.calibrate(verbose=False)
+    print(mod.calibration_toml(result))
+    if not result.success:
         raise typer.Exit(code=1)
 
 

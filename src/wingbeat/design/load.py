@@ -10,6 +10,7 @@ raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 from __future__ import annotations
 
 import tomllib
+import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,8 @@ from wingbeat.actuators.dc_motor import DCMotor
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
 from wingbeat.design.crank_drive import CrankDriveDesign
+from wingbeat.design.drag_parity import DragParityDesign, ResolvedDragParity
+from wingbeat.design.drag_parity import resolve as resolve_drag_parity
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.errors import AssemblyError, DesignError, DesignFileError
 from wingbeat.geometry import Rectangular
@@ -28,7 +31,7 @@ from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.gears import GearTrain
 from wingbeat.structures import Material, material
 
-KINDS = {"crank-drive": CrankDriveDesign}
+KINDS = {"crank-drive": CrankDriveDesign, "drag-parity": DragParityDesign}
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,10 @@ class ResolvedCrankDrive:
         """Overall gear ratio N_g [-] from the gear topology."""
         return self.gear_train.ratio
 
+    def describe(self) -> str:
+        """One-line description for ``wingbeat check``."""
+        return f"gear ratio {self.gear_ratio:g}, {self.design.operating.voltage:g} V"
+
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file; missing files and syntax errors raise DesignFileError."""
@@ -73,7 +80,9 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise DesignFileError(f"{p}: cannot read ({exc.strerror})") from None
 
 
-def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedCrankDrive:
+def validate(
+    data: dict[str, Any], source: str = "<design>"
+) -> ResolvedCrankDrive | ResolvedDragParity:
     """Validate a parsed design table and build its derived objects.
 
     Raises
@@ -89,7 +98,9 @@ def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedCrankDri
     try:
         design = KINDS[kind].model_validate(data)
     except ValidationError as exc:
-        raise _first_error(exc, data) from None
+        raise _first_error(exc, data, KINDS[kind]) from None
+    if kind == "drag-parity":
+        return resolve_drag_parity(design, source)
     gear_train = GearTrain.from_dict(design.gear_train, key="gear_train")
     try:
         mat = material(design.wing.material)
@@ -107,12 +118,12 @@ def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedCrankDri
     return ResolvedCrankDrive(design, gear_train, mat, mech, source)
 
 
-def load_design(path: str | Path) -> ResolvedCrankDrive:
+def load_design(path: str | Path) -> ResolvedCrankDrive | ResolvedDragParity:
     """Read and validate a design file (see :func:`validate`)."""
     return validate(read_toml(path), source=str(path))
 
 
-def _first_error(exc: ValidationError, data: dict) -> DesignError:
+def _first_error(exc: ValidationError, data: dict, schema) -> DesignError:
     errors = exc.errors(include_url=False)
     # A misspelt key shows up twice (unknown + missing): report the unknown key, the typo.
     err = next((e for e in errors if e.get("type") == "extra_forbidden"), errors[0])
@@ -124,7 +135,7 @@ def _first_error(exc: ValidationError, data: dict) -> DesignError:
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]
     if kind == "extra_forbidden":
-        return DesignError(key, value, "unknown key", _allowed_keys(loc))
+        return DesignError(key, value, "unknown key", _allowed_keys(loc, schema))
     if kind == "missing":
         return DesignError(key, None, "required key is missing", "add it to the design file")
     return DesignError(key, value, msg)
@@ -144,14 +155,17 @@ def _lookup(data, loc):
     return cur
 
 
-def _allowed_keys(loc) -> str:
+def _allowed_keys(loc, schema) -> str:
     """List the keys the schema allows in the table that holds ``loc[-1]``."""
-    schema = CrankDriveDesign
+    skip = False
     for p in loc[:-1]:
-        if isinstance(p, int):
+        if isinstance(p, int) or skip:
+            skip = False
             continue
         field = schema.model_fields.get(p)
         ann = field.annotation if field is not None else None
+        if typing.get_origin(ann) is dict:  # [wings.NAME]: the next part is a user key
+            ann, skip = typing.get_args(ann)[1], True
         sub = next(
             (a for a in getattr(ann, "__args__", (ann,)) if hasattr(a, "model_fields")), None
         )

@@ -82,6 +82,9 @@ def run_crank_drive(resolved: ResolvedCrankDrive, progress=None) -> CrankDriveRu
     return CrankDriveRun(resolved, orbit, transient, gears, portraits, cycle, strength)
 
 
+run = run_crank_drive  # the name the CLI dispatches to
+
+
 def _f(x, nd=4):
     x = float(x)
     return None if not np.isfinite(x) else round(x, nd)

@@ -1,0 +1,192 @@
+"""Case ``drag-parity``: Sreetharan & Wood, *Passive torque regulation in an underactuated
+flapping wing robotic insect*.
+
+The design is ``drag_parity.toml`` next to this file (assumptions and calibrated
+values are written there). This module holds the paper's values, builds the
+"paper vs wingbeat" rows from library results and provides :func:`calibrate`, the
+rerunnable calibration of the two values the paper leaves out (hinge stiffness and
+transmission ratio) against the Uncut PARITy motion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wingbeat.cases.apparatus import Row
+from wingbeat.reports.drag_parity import DragParityRun
+
+PAPER = {
+    "stroke_pp_deg_uncut": 100.0,  # "over ≈100° peak to peak"
+    "rotation_amplitude_deg_uncut": 60.0,  # "between ≈ ±60°"
+    "rotation_phase_lag_deg_uncut": 90.0,  # "≈90° out of phase with stroke"
+    "yaw_reduction_pct_one_cut": 71.0,
+    "yaw_reduction_pct_two_cut": 72.0,
+    "yaw_reduction_pct_uncut": None,  # "does not reduce the small yaw error"
+    "actuator_stiffness_mN_per_mm": 467.0,
+    "actuator_force_amplitude_mN": 120.0,
+    "drive_frequency_hz": 110.0,
+    "transmission_ratio_rad_per_m_family": 2666.0,  # [S] typical of this family, not stated
+}
+
+#: Calibration targets (Uncut, PARITy, mean of the two wings) and their tolerance bands
+#: from the issue: stroke 90–110° peak to peak, rotation amplitude 50–70°, lag 70–110°.
+TARGETS = {"stroke_pp_deg": 100.0, "rotation_amplitude_deg": 60.0}
+
+
+def comparison(run: DragParityRun) -> list[Row]:
+    """Paper-vs-wingbeat rows."""
+    c = run.cycles
+    rows = []
+    if "uncut" in c:
+        u = c["uncut"]["parity"]
+        pp, amp, lag = (
+            np.degrees(u.stroke_pp),
+            np.degrees(u.rotation_amplitude),
+            np.degrees(u.rotation_lag),
+        )
+        rows.append(
+            Row("Uncut PARITy stroke, peak to peak (L / R)", "≈ 100", f"{pp[0]:.1f} / {pp[1]:.1f}",
+                "deg", _band(pp, 90, 110) + " (calibrated)", "mean of L, R calibrated to 100°")
+        )  # fmt: skip
+        rows.append(
+            Row("Uncut PARITy rotation amplitude (L / R)", "≈ ±60", f"±{amp[0]:.1f} / ±{amp[1]:.1f}",
+                "deg", _band(amp, 50, 70) + " (calibrated)", "mean of L, R calibrated to 60°")
+        )  # fmt: skip
+        rows.append(
+            Row("Uncut PARITy rotation lag behind stroke (L / R)", "≈ 90", f"{lag[0]:.1f} / {lag[1]:.1f}",
+                "deg", _band(lag, 70, 110), "first-harmonic phase; not calibrated")
+        )  # fmt: skip
+        rows.append(
+            Row("Uncut PARITy motion stable", "stable", f"max |μ| = {np.max(np.abs(u.floquet_multipliers)):.3f}",
+                "-", "met" if u.stable else "miss", "Floquet multipliers of the periodic orbit")
+        )  # fmt: skip
+    for trial, modes in c.items():
+        p, b = modes["parity"], modes["baseline"]
+        label = run.resolved.design.trials[trial].label or trial
+        pm, bm = abs(p.mean_torque_B[2]) * 1e6, abs(b.mean_torque_B[2]) * 1e6
+        pr, br = p.rms_torque_B[2] * 1e6, b.rms_torque_B[2] * 1e6
+        rows.append(
+            Row(f"{label}: |mean| roll torque, PARITy vs baseline", "PARITy balances roll",
+                f"{pm:.3g} vs {bm:.3g}", "mN·mm", "met" if pm < bm else "miss", "")
+        )  # fmt: skip
+        rows.append(
+            Row(f"{label}: RMS roll torque, PARITy vs baseline", "PARITy lower",
+                f"{pr:.3g} vs {br:.3g}", "mN·mm", "met" if pr < br else "miss", "inertial + aerodynamic")
+        )  # fmt: skip
+        red = 100 * (1 - abs(p.mean_torque_B[0]) / abs(b.mean_torque_B[0]))
+        ref = PAPER.get(f"yaw_reduction_pct_{trial}")
+        if ref is None:
+            verdict, paper = "reported", "no reduction"
+        else:
+            verdict, paper = ("met" if abs(red - ref) <= 15 else "miss"), f"{ref:g}"
+        rows.append(
+            Row(f"{label}: mean yaw torque reduction by PARITy", paper, f"{red:.1f}", "%", verdict,
+                f"yaw {p.mean_torque_B[0] * 1e6:.3g} vs {b.mean_torque_B[0] * 1e6:.3g} mN·mm"
+                + ("; target within 15 points" if ref is not None else ""))
+        )  # fmt: skip
+    order = [t for t in ("uncut", "one_cut", "two_cut") if t in c]
+    if len(order) == 3:
+        right = [np.degrees(c[t]["parity"].stroke_pp[1]) for t in order]
+        left = [np.degrees(c[t]["parity"].stroke_pp[0]) for t in order]
+        up = right[0] < right[1] < right[2]
+        down = left[0] > left[1] > left[2]
+        rows.append(
+            Row("PARITy right stroke as the right wing is cut", "rises",
+                " → ".join(f"{v:.1f}" for v in right), "deg", "met" if up else "miss", "")
+        )  # fmt: skip
+        rows.append(
+            Row("PARITy left stroke as the right wing is cut", "falls",
+                " → ".join(f"{v:.1f}" for v in left), "deg", "met" if down else "miss", "")
+        )  # fmt: skip
+        rot_r = [np.degrees(c[t]["parity"].rotation_amplitude[1]) for t in order]
+        rot_l = [np.degrees(c[t]["parity"].rotation_amplitude[0]) for t in order]
+        falls = rot_r[0] > rot_r[2] and rot_l[0] > rot_l[2]
+        rows.append(
+            Row("PARITy rotation amplitudes (L; R) as the right wing is cut", "both fall",
+                f"{rot_l[0]:.1f} → {rot_l[2]:.1f}; {rot_r[0]:.1f} → {rot_r[2]:.1f}", "deg",
+                "met" if falls else "miss", "Uncut → 2-Cut")
+        )  # fmt: skip
+    res = run.resolved
+    rows.append(
+        Row("transmission ratio at rest", "not stated (family ≈ 2666)",
+            f"{res.transmission.transmission_ratio:.0f}", "rad/m", "calibrated", "1 / crank_length")
+    )  # fmt: skip
+    rows.append(
+        Row("wing-hinge stiffness", "not stated", f"{res.design.hinge.stiffness * 1e6:.3g}",
+            "µN·m/rad", "calibrated", "")
+    )  # fmt: skip
+    return rows
+
+
+def _band(values, lo, hi) -> str:
+    v = np.asarray(values)
+    return "met" if np.all((v >= lo) & (v <= hi)) else "miss"
+
+
+def calibrate(resolved=None, params0=None, verbose=True):
+    """Calibrate hinge stiffness and crank length so the Uncut PARITy motion matches the paper.
+
+    Solves (mean over the two wings) stroke peak to peak = 100° and rotation amplitude
+    = 60° for (hinge stiffness [N m/rad], crank length [m]) by Newton's method with
+    autodiff Jacobians (:func:`wingbeat.analysis.calibration.calibrate`). Everything
+    else comes from the case file. Prints the TOML lines to paste into
+    ``drag_parity.toml``; returns the :class:`~wingbeat.analysis.calibration.Calibration`.
+    Takes a few minutes (``wingbeat calibrate drag-parity``).
+    """
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.calibration import calibrate as _calibrate
+    from wingbeat.analysis.flapping_cycle import cycle_metrics
+    from wingbeat.cases import CASES
+    from wingbeat.design.drag_parity import build_flapping_system
+    from wingbeat.design.load import load_design
+    from wingbeat.reports.drag_parity import arrays_as_leaves
+
+    if resolved is None:
+        resolved = load_design(CASES["drag-parity"].design_path)
+    d = resolved.design
+    base = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    period = 1.0 / d.drive.frequency
+
+    def build(p):
+        return eqx.tree_at(
+            lambda s: (
+                s.wings[0].hinge_stiffness,
+                s.wings[1].hinge_stiffness,
+                s.kinematics.transmission.crank_length,
+            ),
+            base,
+            (p[0], p[0], p[1]),
+        )
+
+    def metrics(model, ts, ys):
+        m = cycle_metrics(model, ts, ys, period)
+        return jnp.array([jnp.mean(m["stroke_pp"]), jnp.mean(m["rotation_amplitude"])])
+
+    if params0 is None:
+        params0 = [d.hinge.stiffness, resolved.transmission.crank_length]
+    # state scale for Newton: x ~ 0.2 mm, q2 ~ 0.05, ψ ~ 1 rad; rates × 2π f
+    w = 2 * np.pi * d.drive.frequency
+    q_scale = np.array([2e-4, 0.05, 1.0, 1.0])
+    result = _calibrate(
+        build, params0,
+        [np.radians(TARGETS["stroke_pp_deg"]), np.radians(TARGETS["rotation_amplitude_deg"])],
+        metrics, jnp.zeros(8), period, transient_periods=d.solver.transient_periods,
+        scale=np.concatenate([q_scale, w * q_scale]),
+    )  # fmt: skip
+    if verbose:
+        print(calibration_toml(result))
+    return result
+
+
+def calibration_toml(result) -> str:
+    """The calibrated values as TOML lines for ``drag_parity.toml``, with the achieved metrics."""
+    kh, ell = result.params
+    pp, amp = np.degrees(result.metrics)
+    return (
+        f"# calibrated: Uncut PARITy stroke {pp:.2f} deg pp, rotation ±{amp:.2f} deg "
+        f"({result.message or 'converged'})\n"
+        f'[hinge]\nstiffness = "{kh * 1e6:.4f} uN*m/rad"\n'
+        f'[transmission]\ncrank_length = "{ell * 1e3:.5f} mm"'
+    )

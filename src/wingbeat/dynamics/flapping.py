@@ -1,0 +1,374 @@
+"""Lagrangian dynamics of rigid wings on a compliant transmission, with passive rotation.
+
+A :class:`FlappingSystem` has generalised coordinates ``q`` (shape (n,)) and a
+:class:`Kinematics` object that maps them to
+
+- each wing's stroke and rotation angles ``(φ_i, ψ_i)`` (:meth:`Kinematics.wing_angles`),
+- the actuator deflections ``x_k`` (:meth:`Kinematics.actuator_deflections`),
+- the transmission flexure deflections ``θ_j`` (:meth:`Kinematics.flexure_deflections`).
+
+From these, with nothing expanded by hand:
+
+- ``T(q, q̇) = Σ_i ½ ω_iᵀ I_i ω_i`` (ω_i = wing angular velocity in wing axes,
+  I_i the inertia tensor about the wing-frame origin, constant in W),
+- ``V(q) = ½ Σ_j κ_j θ_j² + ½ Σ_i κ_h,i (ψ_i − ψ_0,i)² + Σ_k ½ k_a,k x_k²``,
+- generalised forces ``Q = Σ_k F_k(t) ∂x_k/∂q + Σ_i (∂ω_i/∂q̇)ᵀ M_aero,i``
+  (virtual work of actuator forces and of the aerodynamic moments about the
+  wing-frame origins),
+
+and the equations of motion ``M(q) q̈ = Q − bias(q, q̇)`` come from
+:mod:`wingbeat.dynamics.lagrange` (autodiff Hessians). Holonomic constraints
+``g(q) = 0`` are imposed with Lagrange multipliers (``L = T − V + λᵀ g``): the
+multipliers are solved together with q̈ from the index-1 system
+``[M −Gᵀ; G 0][q̈; λ] = [Q − bias; −Ġ q̇ − 2β ġ − β² g]`` (Baumgarte-stabilised
+with rate β; exact for consistent initial conditions) and are reported as the
+constraint loads [N m for angle constraints].
+
+Wing i's origin is fixed in the airframe (shoulder offset neglected, as in the
+Drag PARITy model), so no translational kinetic energy appears.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wingbeat.dynamics import lagrange
+from wingbeat.dynamics.wing_kinematics import (
+    MIRROR_Y,
+    R_BS_RIGHT,
+    angular_velocity_W,
+    stroke_rotation,
+)
+from wingbeat.errors import DesignError
+from wingbeat.mechanisms.differential import BalanceBarDifferential
+
+__all__ = [
+    "DragParityKinematics",
+    "FlappingSystem",
+    "Kinematics",
+    "SinusoidalVoltage",
+    "StrokeLock",
+    "Wing",
+]
+
+
+# ----------------------------------------------------------------------------------------
+# building blocks
+# ----------------------------------------------------------------------------------------
+class SinusoidalVoltage(eqx.Module):
+    """Drive signal ``V(t) = offset + amplitude · sin(2π f t + phase)`` [V].
+
+    Parameters
+    ----------
+    amplitude : [V]; frequency : [Hz], > 0; offset : [V]; phase : [rad].
+    """
+
+    amplitude: float
+    frequency: float
+    offset: float = 0.0
+    phase: float = 0.0
+
+    def __call__(self, t):
+        """Voltage [V] at time ``t`` [s]."""
+        return self.offset + self.amplitude * jnp.sin(2 * jnp.pi * self.frequency * t + self.phase)
+
+    @property
+    def period(self):
+        """Drive period [s]."""
+        return 1.0 / self.frequency
+
+
+class Wing(eqx.Module):
+    """One rigid wing on a compliant hinge.
+
+    Parameters
+    ----------
+    inertia_W : array (3, 3)
+        Inertia tensor about the wing-frame origin, wing axes [kg m²] (``I_xy = −∫xy dm``).
+    mass : float
+        Wing mass [kg] (for the inertial force on the airframe only).
+    center_W : array (3,)
+        Centre of mass in wing axes [m].
+    hinge_stiffness : float
+        Torsional stiffness of the wing hinge [N m/rad], ≥ 0.
+    aero : object with ``loads(omega_W) -> (force_W, moment_W)`` or None
+        Aerodynamic model (e.g. :class:`~wingbeat.aero.passive.LumpedPassiveAero`);
+        None turns aerodynamics off.
+    hinge_rest_angle : float
+        Rotation angle at which the hinge is unloaded [rad].
+    """
+
+    inertia_W: jax.Array
+    mass: float
+    center_W: jax.Array
+    hinge_stiffness: float
+    aero: eqx.Module | None = None
+    hinge_rest_angle: float = 0.0
+
+    def __check_init__(self):
+        i = np.asarray(self.inertia_W)
+        if i.shape == (3, 3) and not isinstance(self.inertia_W, jax.core.Tracer):
+            scale = float(np.abs(i).max()) if np.all(np.isfinite(i)) else 1.0
+            if not np.all(np.isfinite(i)) or not np.allclose(i, i.T, rtol=0, atol=1e-10 * scale):
+                raise DesignError("wing.inertia", i.tolist(), "must be a finite symmetric 3x3")
+            if np.linalg.eigvalsh(i).min() < -1e-6 * np.abs(i).max():
+                raise DesignError(
+                    "wing.inertia", i.tolist(), "must be positive semi-definite (a real body)"
+                )
+
+
+class Kinematics(eqx.Module):
+    """Interface: coordinates → wing angles, actuator and flexure deflections."""
+
+    def wing_angles(self, q):  # pragma: no cover - interface
+        """``(n_wings, 2)`` array of ``(φ_i, ψ_i)`` [rad]."""
+        raise NotImplementedError
+
+    def actuator_deflections(self, q):  # pragma: no cover - interface
+        """``(n_actuators,)`` actuator deflections [m]."""
+        raise NotImplementedError
+
+    def flexure_deflections(self, q):  # pragma: no cover - interface
+        """``(n_flexures,)`` transmission flexure deflections [rad]."""
+        raise NotImplementedError
+
+
+class DragParityKinematics(Kinematics):
+    """Coordinates of the Drag PARITy system on a :class:`BalanceBarDifferential`.
+
+    ``reduced=False``: ``q = (x, q2, ψ_L, ψ_R)`` (PARITy, four DOF).
+    ``reduced=True``: ``q = (x, ψ_L, ψ_R)`` with the bar frozen at q2 = 0 (the
+    conventional transmission written in reduced coordinates, three DOF).
+    Wing order is (left, right).
+    """
+
+    transmission: BalanceBarDifferential
+    reduced: bool = eqx.field(static=True, default=False)
+
+    def _inputs(self, q):
+        if self.reduced:
+            return q[0], jnp.zeros_like(q[0]), q[1], q[2]
+        return q[0], q[1], q[2], q[3]
+
+    def wing_angles(self, q):
+        x, q2, psi_l, psi_r = self._inputs(q)
+        phi = self.transmission.stroke_angles(x, q2)
+        return jnp.stack([jnp.stack([phi[0], psi_l]), jnp.stack([phi[1], psi_r])])
+
+    def actuator_deflections(self, q):
+        return q[:1]
+
+    def flexure_deflections(self, q):
+        x, q2, _, _ = self._inputs(q)
+        return self.transmission.flexure_deflections(x, q2)
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the coordinates, in order."""
+        if self.reduced:
+            return ("x", "psi_L", "psi_R")
+        return ("x", "q2", "psi_L", "psi_R")
+
+
+class StrokeLock(eqx.Module):
+    """Holonomic constraint ``φ_L − φ_R = 0`` (a conventional, fully coupled transmission)."""
+
+    kinematics: Kinematics
+
+    def __call__(self, q):
+        """Constraint value(s) [rad], shape (1,)."""
+        a = self.kinematics.wing_angles(q)
+        return a[0:1, 0] - a[1:2, 0]
+
+
+# ----------------------------------------------------------------------------------------
+# the system
+# ----------------------------------------------------------------------------------------
+class FlappingSystem(eqx.Module):
+    """Wings + transmission + actuators; see the module docstring for the equations.
+
+    Parameters
+    ----------
+    kinematics : Kinematics
+    wings : tuple of Wing
+        In the order of ``kinematics.wing_angles`` rows. Wing i is mirrored into body
+        axes if ``sides[i] == -1`` (a left wing).
+    flexure_stiffness : array (n_flexures,)
+        Torsional stiffness of each transmission flexure [N m/rad].
+    actuators : tuple
+        Objects with ``force(voltage) [N]`` and ``potential(x) [J]`` (e.g.
+        :class:`~wingbeat.actuators.piezo.LinearPiezoActuator`).
+    drives : tuple
+        One voltage signal ``V(t)`` per actuator (e.g. :class:`SinusoidalVoltage`).
+    sides : tuple of int
+        +1 (right) or −1 (left) per wing.
+    constraint : callable ``g(q) -> (m,)`` or None
+        Holonomic constraints imposed by multipliers.
+    baumgarte : float
+        Constraint stabilisation rate β [1/s].
+    """
+
+    kinematics: Kinematics
+    wings: tuple
+    flexure_stiffness: jax.Array
+    actuators: tuple
+    drives: tuple
+    sides: tuple = eqx.field(static=True, default=(-1, 1))
+    constraint: eqx.Module | None = None
+    baumgarte: float = 2000.0
+
+    # -- kinematics --------------------------------------------------------------------
+    def wing_rates(self, q, qd):
+        """Wing angles and rates: two ``(n_wings, 2)`` arrays [rad], [rad/s]."""
+        return jax.jvp(self.kinematics.wing_angles, (q,), (qd,))
+
+    def angular_velocities(self, q, qd):
+        """Each wing's ``ω_W`` [rad/s], shape (n_wings, 3)."""
+        a, ad = self.wing_rates(q, qd)
+        return jax.vmap(angular_velocity_W)(a[:, 0], a[:, 1], ad[:, 0], ad[:, 1])
+
+    # -- energies ------------------------------------------------------------------------
+    def kinetic_energy(self, q, qd):
+        """``T`` [J]."""
+        w = self.angular_velocities(q, qd)
+        return sum(0.5 * w[i] @ wing.inertia_W @ w[i] for i, wing in enumerate(self.wings))
+
+    def potential_energy(self, q):
+        """``V`` [J] (flexures, wing hinges, actuator springs)."""
+        theta = self.kinematics.flexure_deflections(q)
+        v = 0.5 * jnp.sum(self.flexure_stiffness * theta**2)
+        a = self.kinematics.wing_angles(q)
+        for i, wing in enumerate(self.wings):
+            v = v + 0.5 * wing.hinge_stiffness * (a[i, 1] - wing.hinge_rest_angle) ** 2
+        x = self.kinematics.actuator_deflections(q)
+        for k, act in enumerate(self.actuators):
+            v = v + act.potential(x[k])
+        return v
+
+    def energy(self, y):
+        """Mechanical energy ``T + V`` [J] of state ``y = (q, q̇)``."""
+        q, qd = self._split(y)
+        return self.kinetic_energy(q, qd) + self.potential_energy(q)
+
+    # -- loads ---------------------------------------------------------------------------
+    def actuator_forces(self, t):
+        """Drive forces of the actuators [N], shape (n_actuators,)."""
+        return jnp.stack(
+            [act.force(dr(t)) for act, dr in zip(self.actuators, self.drives, strict=True)]
+        )
+
+    def aero_loads(self, q, qd):
+        """Per-wing aerodynamic ``(force_W, moment_W)`` [N], [N m], each (n_wings, 3)."""
+        w = self.angular_velocities(q, qd)
+        fs, ms = [], []
+        for i, wing in enumerate(self.wings):
+            if wing.aero is None:
+                f, m = jnp.zeros(3), jnp.zeros(3)
+            else:
+                f, m = wing.aero.loads(w[i])
+            fs.append(f)
+            ms.append(m)
+        return jnp.stack(fs), jnp.stack(ms)
+
+    def generalized_forces(self, t, q, qd):
+        """``Q(t, q, q̇)`` [N m per rad, N per m], shape (n,)."""
+        x_of_q = self.kinematics.actuator_deflections
+        _, pull = jax.vjp(x_of_q, q)
+        (Q,) = pull(self.actuator_forces(t))
+        _, moments = self.aero_loads(q, qd)
+        _, pull_w = jax.vjp(lambda v: self.angular_velocities(q, v), qd)
+        (Qa,) = pull_w(moments)
+        return Q + Qa
+
+    # -- equations of motion -------------------------------------------------------------
+    def _split(self, y):
+        n = y.shape[-1] // 2
+        return y[..., :n], y[..., n:]
+
+    def mass_matrix(self, q):
+        """``M(q)`` [kg m² / kg], shape (n, n)."""
+        return lagrange.mass_matrix(self.kinetic_energy, q, jnp.zeros_like(q))
+
+    def solve_accelerations(self, t, q, qd):
+        """``(q̈, λ)``: accelerations and constraint multipliers (λ empty if unconstrained)."""
+        M = lagrange.mass_matrix(self.kinetic_energy, q, qd)
+        bias = lagrange.velocity_terms(self.kinetic_energy, self.potential_energy, q, qd)
+        rhs = self.generalized_forces(t, q, qd) - bias
+        if self.constraint is None:
+            return jnp.linalg.solve(M, rhs), jnp.zeros(0)
+        g = self.constraint(q)
+        G = jax.jacfwd(self.constraint)(q)
+        gd = G @ qd
+        # Ġ q̇ = d/dq (G q̇) · q̇
+        gdd_bias = jax.jvp(lambda z: jax.jacfwd(self.constraint)(z) @ qd, (q,), (qd,))[1]
+        beta = self.baumgarte
+        gamma = -gdd_bias - 2 * beta * gd - beta**2 * g
+        m = g.shape[0]
+        K = jnp.block([[M, -G.T], [G, jnp.zeros((m, m))]])
+        sol = jnp.linalg.solve(K, jnp.concatenate([rhs, gamma]))
+        return sol[: q.shape[0]], sol[q.shape[0] :]
+
+    def vector_field(self, t, y, args=None):
+        """``ẏ = (q̇, q̈)`` for state ``y = (q, q̇)``; diffrax signature."""
+        q, qd = self._split(y)
+        qdd, _ = self.solve_accelerations(t, q, qd)
+        return jnp.concatenate([qd, qdd])
+
+    @property
+    def period(self):
+        """Drive period [s] (of the first drive)."""
+        return self.drives[0].period
+
+    # -- loads on the airframe -----------------------------------------------------------
+    def body_loads(self, t, y):
+        """Loads of the wings on the airframe, body axes (x_B fore, y_B left, z_B up).
+
+        Returns a dict of arrays: ``force_B`` and ``torque_B`` (n_wings, 3) — total
+        (aerodynamic + inertial reaction) load of each wing on the airframe, torque
+        about the shoulder (common origin; shoulder offset neglected) [N], [N m];
+        ``aero_force_B``, ``aero_torque_B`` — the aerodynamic parts; ``multiplier``
+        — constraint loads λ. Inertial reaction: ``−dH/dt`` and ``−m a_cm`` of each
+        wing, with ``H = R I ω`` about the wing-frame origin.
+        """
+        q, qd = self._split(y)
+        qdd, lam = self.solve_accelerations(t, q, qd)
+        f_W, m_W = self.aero_loads(q, qd)
+        out = {k: [] for k in ("force_B", "torque_B", "aero_force_B", "aero_torque_B")}
+        for i, wing in enumerate(self.wings):
+
+            def rot(z, i=i):
+                a = self.kinematics.wing_angles(z)
+                return stroke_rotation(a[i, 0], a[i, 1])
+
+            def momentum(z, zd, i=i, wing=wing):
+                R = rot(z)
+                w = self.angular_velocities(z, zd)[i]
+                return R @ (wing.inertia_W @ w)
+
+            def com_velocity(z, zd, wing=wing):
+                return jax.jvp(lambda u: rot(u) @ wing.center_W, (z,), (zd,))[1]
+
+            R = rot(q)
+            h_dot = jax.jvp(momentum, (q, qd), (qd, qdd))[1]
+            a_cm = jax.jvp(com_velocity, (q, qd), (qd, qdd))[1]
+            aero_f, aero_m = R @ f_W[i], R @ m_W[i]
+            force_S = aero_f - wing.mass * a_cm
+            torque_S = aero_m - h_dot
+            right = jnp.asarray(R_BS_RIGHT)
+            mirror = self.sides[i] < 0
+            for key, v, pseudo in (
+                ("force_B", force_S, False),
+                ("torque_B", torque_S, True),
+                ("aero_force_B", aero_f, False),
+                ("aero_torque_B", aero_m, True),
+            ):
+                vb = right @ v
+                if mirror:
+                    vb = jnp.asarray(MIRROR_Y) @ vb * (-1.0 if pseudo else 1.0)
+                out[key].append(vb)
+        res = {k: jnp.stack(v) for k, v in out.items()}
+        res["multiplier"] = lam
+        return res

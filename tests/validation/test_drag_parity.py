@@ -1,0 +1,107 @@
+"""Validation of the ``drag-parity`` case against Sreetharan & Wood (2010).
+
+Runs ``wingbeat run drag-parity --json`` once (a few minutes: six periodic steady states)
+and checks the CLI contract and the issue's acceptance bands:
+
+- Uncut PARITy: stroke 90–110° peak to peak, rotation amplitude 50–70°, rotation lagging
+  stroke by 70–110° (the first two are calibrated to 100° and 60° as the mean of the two
+  wings, so these bands test each wing and the uncalibrated lag);
+- PARITy's |mean| and RMS roll torque below the baseline's in all three trials;
+- yaw reduction in 1-Cut and 2-Cut within 15 points of the paper's 71 % and 72 %;
+- PARITy right stroke rises Uncut → 1-Cut → 2-Cut, left falls;
+- the baseline's stroke lock holds (equal left and right stroke).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+TRIALS = ("uncut", "one_cut", "two_cut")
+KEYS = (
+    "stroke_pp_deg_left",
+    "stroke_pp_deg_right",
+    "rotation_amplitude_deg_left",
+    "rotation_amplitude_deg_right",
+    "rotation_phase_lag_deg",
+    "mean_lift_mN_left",
+    "mean_lift_mN_right",
+    "mean_roll_torque_mN_mm",
+    "rms_roll_torque_mN_mm",
+    "mean_yaw_torque_mN_mm",
+)
+
+
+@pytest.fixture(scope="module")
+def summary(tmp_path_factory):
+    out = tmp_path_factory.mktemp("drag_parity")
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "wingbeat.cli.main",
+            "run",
+            "drag-parity",
+            "--json",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=1500,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    data = json.loads(proc.stdout)
+    data["_out"] = out
+    return data
+
+
+def test_contract_keys(summary):
+    assert set(TRIALS) <= set(summary["trials"])
+    for t in TRIALS:
+        block = summary["trials"][t]
+        assert isinstance(block["yaw_reduction_pct"], float)
+        for mode in ("parity", "baseline"):
+            for k in KEYS:
+                assert isinstance(block[mode][k], float), (t, mode, k)
+            assert block[mode]["converged"] is True, (t, mode)
+    assert summary["paper"]["yaw_reduction_pct_one_cut"] == 71.0
+    files = {p.name for p in summary["_out"].iterdir()}
+    assert {"summary.json", "roll_torque.png", "wing_motion.png", "uncut_parity.nc"} <= files
+
+
+def test_uncut_parity_motion(summary):
+    u = summary["trials"]["uncut"]["parity"]
+    for side in ("left", "right"):
+        assert 90 <= u[f"stroke_pp_deg_{side}"] <= 110
+        assert 50 <= u[f"rotation_amplitude_deg_{side}"] <= 70
+        assert 70 <= u[f"rotation_phase_lag_deg_{side}"] <= 110
+    assert u["stable"] is True
+
+
+@pytest.mark.parametrize("trial", TRIALS)
+def test_parity_balances_roll(summary, trial):
+    p, b = summary["trials"][trial]["parity"], summary["trials"][trial]["baseline"]
+    assert abs(p["mean_roll_torque_mN_mm"]) < abs(b["mean_roll_torque_mN_mm"])
+    assert p["rms_roll_torque_mN_mm"] < b["rms_roll_torque_mN_mm"]
+
+
+@pytest.mark.parametrize(("trial", "paper"), [("one_cut", 71.0), ("two_cut", 72.0)])
+def test_yaw_reduction(summary, trial, paper):
+    assert abs(summary["trials"][trial]["yaw_reduction_pct"] - paper) <= 15.0
+
+
+def test_stroke_trends(summary):
+    right = [summary["trials"][t]["parity"]["stroke_pp_deg_right"] for t in TRIALS]
+    left = [summary["trials"][t]["parity"]["stroke_pp_deg_left"] for t in TRIALS]
+    assert right[0] < right[1] < right[2]
+    assert left[0] > left[1] > left[2]
+
+
+@pytest.mark.parametrize("trial", TRIALS)
+def test_baseline_locks_the_strokes(summary, trial):
+    b = summary["trials"][trial]["baseline"]
+    assert b["stroke_pp_deg_left"] == pytest.approx(b["stroke_pp_deg_right"], abs=0.02)
