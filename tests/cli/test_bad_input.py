@@ -13,6 +13,7 @@ import pytest
 from wingbeat.cases import CASES
 
 APPARATUS = CASES["apparatus"].design_path.read_text()
+DRAG_PARITY = CASES["drag-parity"].design_path.read_text()
 WINGBEAT = shutil.which("wingbeat") or str(Path(sys.executable).with_name("wingbeat"))
 
 
@@ -65,6 +66,44 @@ BAD = {
 }
 
 
+def _edit_dp(old: str, new: str) -> str:
+    assert old in DRAG_PARITY, old
+    return DRAG_PARITY.replace(old, new, 1)
+
+
+BAD.update(
+    {
+        "dp_unknown_wing": (
+            _edit_dp('left = "left_uncut"', 'left = "left_uncutt"'),
+            r"^wingbeat: error: trials\.uncut\.left: unknown wing \(got 'left_uncutt'; one of",
+        ),
+        "dp_indefinite_inertia": (
+            _edit_dp('inertia_xy = "-1.56 mg*mm**2"', 'inertia_xy = "-15.6 mg*mm**2"'),
+            r"^wingbeat: error: wings\.left_uncut\.inertia_xy: makes the inertia tensor indefinite",
+        ),
+        "dp_cannot_assemble": (
+            _edit_dp('crank_length = "', 'crank_length = "0.05 mm" #'),
+            r"^wingbeat: error: transmission\.crank_length: the coupler-crank loop cannot assemble",
+        ),
+        "dp_wrong_unit": (
+            _edit_dp('stiffness = "467 mN/mm"', 'stiffness = "467 mN"'),
+            r"^wingbeat: error: actuator\.stiffness: wrong units",
+        ),
+        "dp_negative_mass": (
+            _edit_dp('label = "Left, Uncut"', 'label = "Left, Uncut"\nmass = "-1 mg"'),
+            r"^wingbeat: error: wings\.left_uncut\.mass: must be greater than 0",
+        ),
+        "dp_flexure_both_ways": (
+            _edit_dp(
+                'material = "polyimide_kapton"',
+                'stiffness = "8 uN*m/rad"\nmaterial = "polyimide_kapton"',
+            ),
+            r"^wingbeat: error: transmission\.flexure: .*either stiffness or the flexure geometry",
+        ),
+    }
+)
+
+
 def _run(args, cwd):
     return subprocess.run([WINGBEAT, *args], cwd=cwd, capture_output=True, text=True, timeout=120)
 
@@ -107,3 +146,10 @@ def test_cases_lists_apparatus(tmp_path):
     proc = _run(["cases"], tmp_path)
     assert proc.returncode == 0
     assert re.search(r"apparatus \(default\)\s+Rayman, Jawad & Vejdani", proc.stdout)
+    assert re.search(r"drag-parity\s+Sreetharan & Wood", proc.stdout)
+
+
+def test_check_accepts_drag_parity(tmp_path):
+    proc = _run(["check", "drag-parity"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "valid drag-parity design 'drag-parity' (transmission ratio" in proc.stdout

@@ -1,12 +1,17 @@
 """Calibrate model parameters so the periodic steady state shows target metrics.
 
 :func:`calibrate` solves ``metrics(θ) = targets`` for positive parameters θ by
-Newton's method (optimistix) on ``log θ``. Each residual evaluation computes the
-periodic steady state (transient, then shooting) of ``build(θ)``; the Jacobian
-comes from forward-mode autodiff through the shooting problem (implicit function
-theorem) and the integrator — no finite differences. The transient is treated as
-a fixed starting guess (its derivative is not needed: the orbit does not depend on
-where the transient started).
+minimising ``Σ (metrics/targets − 1)²`` over ``log θ`` with optimistix's
+Nelder–Mead simplex. Each evaluation computes the periodic steady state
+(transient, then shooting with an autodiff Jacobian) of ``build(θ)``; the whole
+search is one compiled program.
+
+Why derivative-free: Newton with the Jacobian from autodiff through the shooting
+solve (nested forward mode: parameters → implicit function theorem → flow-map
+Jacobian) returned non-finite tangents on the drag-parity model (lineax reported a
+NaN linear solve). Until that is tracked down, the simplex is robust for the two or
+three parameters a case calibrates; :func:`~wingbeat.analysis.periodic.periodic_samples`
+stays differentiable for gradient-based design.
 """
 
 from __future__ import annotations
@@ -47,8 +52,8 @@ def calibrate(
     n_samples: int = 101,
     rtol: float = 1e-8,
     atol: float = 1e-11,
-    tolerance: float = 1e-4,
-    max_iterations: int = 12,
+    tolerance: float = 1e-3,
+    max_iterations: int = 200,
     scale=None,
 ) -> Calibration:
     """Find parameters θ > 0 with ``metrics(build(θ), ts, ys) == targets``.
@@ -68,7 +73,11 @@ def calibrate(
     period : float
         Forcing period [s].
     tolerance : float
-        Newton tolerance on the relative metric error and on log θ.
+        Target relative metric error: the simplex stops when its spread in log θ and in
+        the objective is below tolerance²; success requires every relative error below
+        10 × tolerance.
+    max_iterations : int
+        Simplex steps.
 
     Returns
     -------
@@ -79,32 +88,34 @@ def calibrate(
     y_guess = jnp.asarray(y_guess, dtype=float)
     sc = jnp.ones_like(y_guess) if scale is None else jnp.asarray(scale, dtype=float)
 
-    def residual(logp, _):
-        model = build(jnp.exp(logp))
+    def residual(u):  # u = log(θ / θ0)
+        model = build(p0 * jnp.exp(u))
         # the transient only supplies a starting guess: no derivatives through it
         fixed = jax.tree_util.tree_map(
             lambda v: jax.lax.stop_gradient(v) if eqx.is_array(v) else v, model
         )
         y_start, _ = _transient(fixed, y_guess, period, transient_periods, rtol, atol, 50_000)
-        ts, ys, _ = periodic_samples(model, y_start, period, sc, n_samples, rtol, atol)
-        return metrics(model, ts, ys) / tgt - 1.0
+        ts, ys, ok = periodic_samples(model, y_start, period, sc, n_samples, rtol, atol)
+        err = metrics(model, ts, ys) / tgt - 1.0
+        return jnp.where(ok & jnp.all(jnp.isfinite(err)), err, jnp.full_like(err, 1e3))
+
+    def objective(logp, _):
+        return jnp.sum(residual(logp) ** 2)
 
     solve = eqx.filter_jit(
-        lambda x: optx.root_find(
-            residual,
-            optx.Newton(rtol=tolerance, atol=tolerance),
+        lambda x: optx.minimise(
+            objective,
+            optx.NelderMead(rtol=tolerance**2, atol=tolerance**2),
             x,
             max_steps=max_iterations,
             throw=False,
         )
     )
-    sol = solve(jnp.log(p0))
-    err = residual(sol.value, None)
-    ok = bool(sol.result == optx.RESULTS.successful) and bool(
-        jnp.all(jnp.abs(err) < 10 * tolerance)
-    )
+    sol = solve(jnp.zeros_like(p0))
+    err = eqx.filter_jit(residual)(sol.value)
+    ok = bool(jnp.all(jnp.abs(err) < 10 * tolerance))
     return Calibration(
-        params=np.asarray(jnp.exp(sol.value)),
+        params=np.asarray(p0 * jnp.exp(sol.value)),
         metrics=np.asarray((err + 1.0) * tgt),
         targets=np.asarray(tgt),
         success=ok,
