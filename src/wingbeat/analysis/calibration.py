@@ -32,7 +32,12 @@ __all__ = ["Calibration", "calibrate"]
 
 @dataclass(frozen=True)
 class Calibration:
-    """Result of :func:`calibrate`: ``params`` (SI), achieved ``metrics``, ``success``, ``message``."""
+    """Result of :func:`calibrate`: ``params`` (SI), achieved ``metrics``, ``success``, ``message``.
+
+    ``success`` means every metric is within 10 × tolerance of its target. Otherwise
+    ``params`` is the least-squares best fit and ``message`` says whether the search
+    settled (targets not reachable together) or ran out of steps.
+    """
 
     params: np.ndarray
     metrics: np.ndarray
@@ -114,10 +119,21 @@ def calibrate(
     sol = solve(jnp.zeros_like(p0))
     err = eqx.filter_jit(residual)(sol.value)
     ok = bool(jnp.all(jnp.abs(err) < 10 * tolerance))
+    settled = bool(sol.result == optx.RESULTS.successful)
+    rel = ", ".join(f"{100 * float(e):+.2f} %" for e in np.asarray(err))
+    if ok:
+        msg = ""
+    elif settled:
+        msg = (
+            f"best fit misses the targets (relative errors {rel}): the targets are not "
+            "reachable together with these parameters"
+        )
+    else:
+        msg = f"search did not settle within {max_iterations} steps (relative errors {rel})"
     return Calibration(
         params=np.asarray(p0 * jnp.exp(sol.value)),
         metrics=np.asarray((err + 1.0) * tgt),
         targets=np.asarray(tgt),
         success=ok,
-        message="" if ok else f"calibration did not converge (relative errors {np.asarray(err)})",
+        message=msg,
     )

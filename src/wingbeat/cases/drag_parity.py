@@ -57,7 +57,7 @@ def comparison(run: DragParityRun) -> list[Row]:
                 "deg", _band(lag, 70, 110), "first-harmonic phase; not calibrated")
         )  # fmt: skip
         rows.append(
-            Row("Uncut PARITy motion stable", "stable", f"max |μ| = {np.max(np.abs(u.floquet_multipliers)):.3f}",
+            Row("Uncut PARITy motion stable", "stable", f"largest Floquet modulus {np.max(np.abs(u.floquet_multipliers)):.3f}",
                 "-", "met" if u.stable else "miss", "Floquet multipliers of the periodic orbit")
         )  # fmt: skip
     for trial, modes in c.items():
@@ -66,8 +66,10 @@ def comparison(run: DragParityRun) -> list[Row]:
         pm, bm = abs(p.mean_torque_B[2]) * 1e6, abs(b.mean_torque_B[2]) * 1e6
         pr, br = p.rms_torque_B[2] * 1e6, b.rms_torque_B[2] * 1e6
         rows.append(
-            Row(f"{label}: |mean| roll torque, PARITy vs baseline", "PARITy balances roll",
-                f"{pm:.3g} vs {bm:.3g}", "mN·mm", "met" if pm < bm else "miss", "")
+            Row(f"{label}: mean roll torque (abs.), PARITy vs baseline", "PARITy balances roll",
+                f"{pm:.3g} vs {bm:.3g}", "mN·mm", "met" if pm < bm else "miss",
+                "a symmetric stroke makes the baseline's mean ~0; PARITy keeps an inertial "
+                "rectification (docs/cases/drag-parity.md)" if pm >= bm else "")
         )  # fmt: skip
         rows.append(
             Row(f"{label}: RMS roll torque, PARITy vs baseline", "PARITy lower",
