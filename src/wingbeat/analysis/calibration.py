@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from wingbeat.analysis.periodic import _transient, periodic_samples
+from wingbeat.analysis.periodic import periodic_samples, transient_state
 
 __all__ = ["Calibration", "calibrate"]
 
@@ -99,7 +99,7 @@ def calibrate(
         fixed = jax.tree_util.tree_map(
             lambda v: jax.lax.stop_gradient(v) if eqx.is_array(v) else v, model
         )
-        y_start, _ = _transient(fixed, y_guess, period, transient_periods, rtol, atol, 50_000)
+        y_start, _ = transient_state(fixed, y_guess, period, transient_periods, rtol, atol)
         ts, ys, ok = periodic_samples(model, y_start, period, sc, n_samples, rtol, atol)
         err = metrics(model, ts, ys) / tgt - 1.0
         return jnp.where(ok & jnp.all(jnp.isfinite(err)), err, jnp.full_like(err, 1e3))

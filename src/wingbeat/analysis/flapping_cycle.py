@@ -19,7 +19,13 @@ import xarray as xr
 
 from wingbeat.analysis.periodic import PeriodicSolution
 
-__all__ = ["FlappingCycle", "cycle_metrics", "flapping_cycle", "harmonic_phase"]
+__all__ = [
+    "FlappingCycle",
+    "cycle_metrics",
+    "flapping_cycle",
+    "harmonic_phase",
+    "rotation_lag",
+]
 
 ROLL, YAW, PITCH = 2, 0, 1
 
@@ -37,6 +43,15 @@ def harmonic_phase(time, signal, period):
     return jnp.arctan2(b, a)
 
 
+def rotation_lag(time, stroke, rotation, period):
+    """First-harmonic phase of stroke minus rotation [rad], wrapped to (−π, π].
+
+    Positive = rotation behind stroke. Arrays over samples along axis 0.
+    """
+    lag = harmonic_phase(time, stroke, period) - harmonic_phase(time, rotation, period)
+    return jnp.angle(jnp.exp(1j * lag))
+
+
 def cycle_metrics(system, time, state, period):
     """Differentiable wing-motion metrics of one sampled period (jittable).
 
@@ -50,12 +65,10 @@ def cycle_metrics(system, time, state, period):
     n = state.shape[-1] // 2
     ang = jax.vmap(system.kinematics.wing_angles)(state[:, :n])
     phi, psi = ang[:, :, 0], ang[:, :, 1]
-    lag = harmonic_phase(time, phi, period) - harmonic_phase(time, psi, period)
-    lag = jnp.angle(jnp.exp(1j * lag))
     return {
         "stroke_pp": jnp.max(phi, 0) - jnp.min(phi, 0),
         "rotation_amplitude": 0.5 * (jnp.max(psi, 0) - jnp.min(psi, 0)),
-        "rotation_lag": lag,
+        "rotation_lag": rotation_lag(time, phi, psi, period),
     }
 
 
@@ -102,10 +115,7 @@ class FlappingCycle:
     @property
     def rotation_lag(self) -> np.ndarray:
         """First-harmonic phase by which rotation lags stroke, per wing [rad]."""
-        lag = np.asarray(harmonic_phase(self.time, self.stroke, self.period)) - np.asarray(
-            harmonic_phase(self.time, self.rotation, self.period)
-        )
-        return np.angle(np.exp(1j * lag))
+        return np.asarray(rotation_lag(self.time, self.stroke, self.rotation, self.period))
 
     @property
     def stable(self) -> bool:

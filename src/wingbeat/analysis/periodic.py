@@ -29,12 +29,22 @@ import optimistix as optx
 
 __all__ = [
     "PeriodicSolution",
+    "arrays_as_leaves",
     "Simulation",
     "periodic_samples",
     "periodic_steady_state",
     "simulate",
     "transient_state",
 ]
+
+
+def arrays_as_leaves(model):
+    """The model with every Python-float leaf turned into a JAX array.
+
+    Compiled solvers treat Python floats as constants and recompile for each new
+    value; with array leaves, models that differ only in numbers share one compilation.
+    """
+    return jax.tree_util.tree_map(lambda x: jnp.asarray(x) if isinstance(x, float) else x, model)
 
 
 @dataclass(frozen=True)
@@ -181,18 +191,15 @@ def _transient(model, y_guess, period, transient, rtol, atol, max_steps):
 
 
 @eqx.filter_jit
-def _periodic(
-    model, y_guess, period, transient, scale, n_samples, rtol, atol, max_steps, newton_steps
-):
-    y_start, transient_ok = _transient(model, y_guess, period, transient, rtol, atol, max_steps)
+def _periodic(model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps):
     y_star, root_ok, res = _shoot(
         model, y_start, period, scale, rtol, atol, max_steps, newton_steps
     )
     monodromy = jax.jacfwd(lambda y: _flow(model, y, period, rtol, atol, max_steps)[0])(y_star)
     mults = jnp.linalg.eigvals(monodromy)
     ts, ys, samp_ok = _sample(model, y_star, period, n_samples, rtol, atol, max_steps)
-    ok = transient_ok & root_ok & samp_ok & (res < 1e4 * rtol)
-    return ts, ys, mults, res, ok, transient_ok
+    ok = root_ok & samp_ok & (res < 1e4 * rtol)
+    return ts, ys, mults, res, ok
 
 
 def periodic_samples(
@@ -256,33 +263,27 @@ def periodic_steady_state(
     """
     period = float(model.period if period is None else period)
     y_guess = jnp.asarray(y_guess, dtype=float)
+    # one sampled transient: its end state starts Newton, its second half sets the scale
+    pre = simulate(
+        model, y_guess, transient_periods * period, n_samples=4 * transient_periods + 1,
+        rtol=rtol, atol=atol, max_steps=max_steps * max(transient_periods, 1),
+    )  # fmt: skip
+    transient_ok = pre.success
+    y_start = jnp.asarray(pre.state[-1]) if transient_ok else y_guess
     if scale is None:
-        pre = simulate(
-            model, y_guess, transient_periods * period, n_samples=4 * transient_periods + 1
-        )
-        if pre.success:
-            half = pre.state[len(pre.state) // 2 :]
-            mag = np.max(np.abs(half), axis=0)
+        if transient_ok:
+            mag = np.max(np.abs(pre.state[len(pre.state) // 2 :]), axis=0)
             scale = np.maximum(mag, 1e-3 * np.max(mag) + 1e-30)
         else:
             scale = np.ones_like(np.asarray(y_guess))
     scale = jnp.asarray(scale, dtype=float)
-    ts, ys, mults, res, ok, transient_ok = _periodic(
-        model,
-        y_guess,
-        period,
-        transient_periods,
-        scale,
-        n_samples,
-        rtol,
-        atol,
-        max_steps,
-        newton_steps,
+    ts, ys, mults, res, ok = _periodic(
+        model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps
     )
-    ok = bool(ok)
+    ok = bool(ok) and transient_ok
     if ok:
         msg = ""
-    elif not bool(transient_ok):
+    elif not transient_ok:
         msg = "transient integration failed (step limit or non-finite state)"
     else:
         msg = f"shooting did not converge (residual {float(res):.2e})"

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from wingbeat.analysis.flapping_cycle import ROLL, YAW
 from wingbeat.cases.apparatus import Row
-from wingbeat.reports.drag_parity import DragParityRun
+from wingbeat.reports.drag_parity import DragParityRun, yaw_reduction_pct
 
 PAPER = {
     "stroke_pp_deg_uncut": 100.0,  # "over ≈100° peak to peak"
@@ -63,8 +64,8 @@ def comparison(run: DragParityRun) -> list[Row]:
     for trial, modes in c.items():
         p, b = modes["parity"], modes["baseline"]
         label = run.resolved.design.trials[trial].label or trial
-        pm, bm = abs(p.mean_torque_B[2]) * 1e6, abs(b.mean_torque_B[2]) * 1e6
-        pr, br = p.rms_torque_B[2] * 1e6, b.rms_torque_B[2] * 1e6
+        pm, bm = abs(p.mean_torque_B[ROLL]) * 1e6, abs(b.mean_torque_B[ROLL]) * 1e6
+        pr, br = p.rms_torque_B[ROLL] * 1e6, b.rms_torque_B[ROLL] * 1e6
         rows.append(
             Row(f"{label}: mean roll torque (abs.), PARITy vs baseline", "PARITy balances roll",
                 f"{pm:.3g} vs {bm:.3g}", "mN·mm", "met" if pm < bm else "miss",
@@ -75,7 +76,7 @@ def comparison(run: DragParityRun) -> list[Row]:
             Row(f"{label}: RMS roll torque, PARITy vs baseline", "PARITy lower",
                 f"{pr:.3g} vs {br:.3g}", "mN·mm", "met" if pr < br else "miss", "inertial + aerodynamic")
         )  # fmt: skip
-        red = 100 * (1 - abs(p.mean_torque_B[0]) / abs(b.mean_torque_B[0]))
+        red = yaw_reduction_pct(p, b)
         ref = PAPER.get(f"yaw_reduction_pct_{trial}")
         if ref is None:
             verdict, paper = "reported", "no reduction"
@@ -83,7 +84,7 @@ def comparison(run: DragParityRun) -> list[Row]:
             verdict, paper = ("met" if abs(red - ref) <= 15 else "miss"), f"{ref:g}"
         rows.append(
             Row(f"{label}: mean yaw torque reduction by PARITy", paper, f"{red:.1f}", "%", verdict,
-                f"yaw {p.mean_torque_B[0] * 1e6:.3g} vs {b.mean_torque_B[0] * 1e6:.3g} mN·mm"
+                f"yaw {p.mean_torque_B[YAW] * 1e6:.3g} vs {b.mean_torque_B[YAW] * 1e6:.3g} mN·mm"
                 + ("; target within 15 points" if ref is not None else ""))
         )  # fmt: skip
     order = [t for t in ("uncut", "one_cut", "two_cut") if t in c]
@@ -140,10 +141,10 @@ def calibrate(resolved=None, params0=None, verbose=True):
 
     from wingbeat.analysis.calibration import calibrate as _calibrate
     from wingbeat.analysis.flapping_cycle import cycle_metrics
+    from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
     from wingbeat.design.drag_parity import build_flapping_system
     from wingbeat.design.load import load_design
-    from wingbeat.reports.drag_parity import arrays_as_leaves
 
     if resolved is None:
         resolved = load_design(CASES["drag-parity"].design_path)

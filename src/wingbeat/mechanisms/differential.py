@@ -156,10 +156,11 @@ class BalanceBarDifferential(eqx.Module):
                 "a longer crank or a longer coupler"
             )
 
-    def inputs(self, phi_l, phi_r, guess=(0.0, 0.0)):
+    def inputs(self, phi_l, phi_r, guess=None):
         """Inverse map: ``(x [m], q2 [rad])`` giving stroke angles ``(φ_L, φ_R)`` [rad].
 
-        Solved by Newton's method (optimistix) from ``guess``; the map is invertible
+        Solved by Newton's method (optimistix) from ``guess`` (default: the lever
+        approximation x ≈ ℓ sin φ with the bar level); the map is invertible
         wherever :meth:`jacobian` is non-singular.
 
         Raises
@@ -168,9 +169,9 @@ class BalanceBarDifferential(eqx.Module):
             If no inputs reproduce the angles (Newton fails).
         """
         target = jnp.array([phi_l, phi_r])
+        if guess is None:  # the lever approximation x ≈ ℓ sin φ, bar level
+            guess = (0.5 * self.crank_length * (np.sin(phi_l) + np.sin(phi_r)), 0.0)
         x0 = jnp.array(guess, dtype=float)
-        if guess == (0.0, 0.0):
-            x0 = jnp.array([0.5 * self.crank_length * (np.sin(phi_l) + np.sin(phi_r)), 0.0])
         sol = optx.root_find(
             lambda u, _: self.stroke_angles(u[0], u[1]) - target,
             optx.Newton(rtol=1e-12, atol=1e-14),

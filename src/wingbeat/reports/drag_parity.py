@@ -13,29 +13,19 @@ from dataclasses import dataclass
 import matplotlib
 
 matplotlib.use("Agg")
-import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from wingbeat.analysis.flapping_cycle import PITCH, ROLL, YAW, FlappingCycle, flapping_cycle  # noqa: E402
-from wingbeat.analysis.periodic import periodic_steady_state  # noqa: E402
+from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state  # noqa: E402
 from wingbeat.design.drag_parity import ResolvedDragParity, build_flapping_system  # noqa: E402
 
 MODES = ("parity", "baseline")
 MN_MM = 1e6  # N m -> mN mm
 
-__all__ = ["DragParityRun", "arrays_as_leaves", "datasets", "figures", "run", "summary"]
-
-
-def arrays_as_leaves(model):
-    """The model with every Python-float leaf turned into a JAX array.
-
-    Compiled solvers treat Python floats as constants and recompile for each new
-    value; with array leaves, models that differ only in numbers share one compilation.
-    """
-    return jax.tree_util.tree_map(lambda x: jnp.asarray(x) if isinstance(x, float) else x, model)
+__all__ = ["DragParityRun", "datasets", "figures", "run", "summary", "yaw_reduction_pct"]
 
 
 @dataclass(frozen=True)
@@ -138,9 +128,7 @@ def summary(r: DragParityRun) -> dict:
         "converged": conv,
         "drive_frequency_hz": d.drive.frequency,
         "actuator_force_amplitude_mN": _f(
-            r.resolved.actuator.force(d.drive.voltage_amplitude) * 1e3
-            - r.resolved.actuator.bias_force * 1e3,
-            3,
+            r.resolved.actuator.force_per_volt * d.drive.voltage_amplitude * 1e3, 3
         ),
         "transmission_ratio_rad_per_m": _f(r.resolved.transmission.transmission_ratio, 1),
         "flexure_stiffness_uN_m_per_rad": _f(r.resolved.flexure_stiffness * 1e6, 4),
