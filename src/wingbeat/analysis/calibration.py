@@ -27,7 +27,7 @@ import optimistix as optx
 
 from wingbeat.analysis.periodic import periodic_samples, transient_state
 
-__all__ = ["Calibration", "calibrate"]
+__all__ = ["Calibration", "calibrate", "calibrate_multi"]
 
 
 @dataclass(frozen=True)
@@ -88,21 +88,56 @@ def calibrate(
     -------
     Calibration
     """
+    return calibrate_multi(
+        lambda p: (build(p),), params0, targets,
+        lambda models, samples: metrics(models[0], *samples[0]),
+        y_guess, (period,), transient_periods, n_samples, rtol, atol, tolerance,
+        max_iterations, scale,
+    )  # fmt: skip
+
+
+def calibrate_multi(
+    build: Callable,
+    params0,
+    targets,
+    metrics: Callable,
+    y_guess,
+    periods,
+    transient_periods: int = 20,
+    n_samples: int = 101,
+    rtol: float = 1e-8,
+    atol: float = 1e-11,
+    tolerance: float = 1e-3,
+    max_iterations: int = 200,
+    scale=None,
+) -> Calibration:
+    """:func:`calibrate` with several operating points per evaluation.
+
+    ``build(θ)`` returns a tuple of models, one per entry of ``periods`` [s] (e.g. the
+    same device at three drive frequencies); ``metrics(models, samples)`` gets the
+    tuple of models and a tuple of ``(ts, ys)``, one sampled steady period each.
+    Other parameters as in :func:`calibrate`.
+    """
     p0 = jnp.asarray(params0, dtype=float)
     tgt = jnp.asarray(targets, dtype=float)
     y_guess = jnp.asarray(y_guess, dtype=float)
     sc = jnp.ones_like(y_guess) if scale is None else jnp.asarray(scale, dtype=float)
+    periods = tuple(float(T) for T in periods)
 
     def residual(u):  # u = log(θ / θ0)
-        model = build(p0 * jnp.exp(u))
-        # the transient only supplies a starting guess: no derivatives through it
-        fixed = jax.tree_util.tree_map(
-            lambda v: jax.lax.stop_gradient(v) if eqx.is_array(v) else v, model
-        )
-        y_start, _ = transient_state(fixed, y_guess, period, transient_periods, rtol, atol)
-        ts, ys, ok = periodic_samples(model, y_start, period, sc, n_samples, rtol, atol)
-        err = metrics(model, ts, ys) / tgt - 1.0
-        return jnp.where(ok & jnp.all(jnp.isfinite(err)), err, jnp.full_like(err, 1e3))
+        models = build(p0 * jnp.exp(u))
+        samples, good = [], True
+        for model, period in zip(models, periods, strict=True):
+            # the transient only supplies a starting guess: no derivatives through it
+            fixed = jax.tree_util.tree_map(
+                lambda v: jax.lax.stop_gradient(v) if eqx.is_array(v) else v, model
+            )
+            y_start, _ = transient_state(fixed, y_guess, period, transient_periods, rtol, atol)
+            ts, ys, ok = periodic_samples(model, y_start, period, sc, n_samples, rtol, atol)
+            samples.append((ts, ys))
+            good = good & ok
+        err = metrics(tuple(models), tuple(samples)) / tgt - 1.0
+        return jnp.where(good & jnp.all(jnp.isfinite(err)), err, jnp.full_like(err, 1e3))
 
     def objective(logp, _):
         return jnp.sum(residual(logp) ** 2)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -52,6 +53,18 @@ def rotation_lag(time, stroke, rotation, period):
     return jnp.angle(jnp.exp(1j * lag))
 
 
+def _wing_motion(system):
+    """``y -> (n_wings, 2)`` angles (φ, ψ): the system's ``wing_motion`` if it has one
+    (models whose rotation depends on the rates), else ``kinematics.wing_angles(q)``."""
+    if hasattr(system, "wing_motion"):
+        return system.wing_motion
+
+    def motion(y):
+        return system.kinematics.wing_angles(y[: y.shape[-1] // 2])
+
+    return motion
+
+
 def cycle_metrics(system, time, state, period):
     """Differentiable wing-motion metrics of one sampled period (jittable).
 
@@ -62,8 +75,7 @@ def cycle_metrics(system, time, state, period):
     (first-harmonic phase of stroke minus rotation, wrapped to (−π, π]: positive
     = rotation behind stroke).
     """
-    n = state.shape[-1] // 2
-    ang = jax.vmap(system.kinematics.wing_angles)(state[:, :n])
+    ang = jax.vmap(_wing_motion(system))(state)
     phi, psi = ang[:, :, 0], ang[:, :, 1]
     return {
         "stroke_pp": jnp.max(phi, 0) - jnp.min(phi, 0),
@@ -187,19 +199,26 @@ class FlappingCycle:
         return ds
 
 
+@eqx.filter_jit
+def _cycle_arrays(system, ts, ys):
+    # the system is an argument (not a closure) so models that differ only in array
+    # leaves share one compilation
+    return jax.vmap(_wing_motion(system))(ys), jax.vmap(system.body_loads)(ts, ys)
+
+
 def flapping_cycle(system, solution: PeriodicSolution) -> FlappingCycle:
     """Evaluate wing motion and airframe loads over a periodic solution.
 
     Parameters
     ----------
-    system : FlappingSystem
+    system : FlappingSystem or CorrelatedFlappingSystem
     solution : PeriodicSolution
         From :func:`~wingbeat.analysis.periodic.periodic_steady_state` on ``system``.
     """
     ts, ys = jnp.asarray(solution.time), jnp.asarray(solution.state)
     n = ys.shape[-1] // 2
-    ang = np.asarray(jax.vmap(system.kinematics.wing_angles)(ys[:, :n]))
-    loads = jax.jit(jax.vmap(system.body_loads))(ts, ys)
+    ang, loads = _cycle_arrays(system, ts, ys)
+    ang = np.asarray(ang)
     names = getattr(system.kinematics, "coordinate_names", tuple(f"q{i}" for i in range(n)))
     return FlappingCycle(
         time=np.asarray(ts),

@@ -277,8 +277,9 @@ def periodic_steady_state(
         else:
             scale = np.ones_like(np.asarray(y_guess))
     scale = jnp.asarray(scale, dtype=float)
+    # the period goes in as an array: a Python float would be a compile-time constant
     ts, ys, mults, res, ok = _periodic(
-        model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps
+        model, y_start, jnp.asarray(period), scale, n_samples, rtol, atol, max_steps, newton_steps
     )
     ok = bool(ok) and transient_ok
     if ok:

@@ -40,5 +40,10 @@ CASES: dict[str, Case] = {
         "Sreetharan & Wood: Drag PARITy differential, passive wing rotation, wing-cut trials",
         "wingbeat.cases.drag_parity",
     ),
+    "hybrid-actuator": Case(
+        "hybrid-actuator",
+        "Finio, Eum, Oland & Wood: hybrid power-control actuator, stroke asymmetry, yaw torque",
+        "wingbeat.cases.hybrid_actuator",
+    ),
 }
 DEFAULT_CASE = "apparatus"

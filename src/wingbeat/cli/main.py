@@ -126,6 +126,10 @@ def _report_module(kind: str):
         from wingbeat.reports import drag_parity
 
         return drag_parity
+    if kind == "hybrid-actuator":
+        from wingbeat.reports import hybrid_actuator
+
+        return hybrid_actuator
     from wingbeat.reports import crank_drive
 
     return crank_drive

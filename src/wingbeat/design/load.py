@@ -24,6 +24,8 @@ from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
 from wingbeat.design.crank_drive import CrankDriveDesign
 from wingbeat.design.drag_parity import DragParityDesign, ResolvedDragParity
 from wingbeat.design.drag_parity import resolve as resolve_drag_parity
+from wingbeat.design.hybrid_actuator import HybridActuatorDesign, ResolvedHybridActuator
+from wingbeat.design.hybrid_actuator import resolve as resolve_hybrid_actuator
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.errors import AssemblyError, DesignError, DesignFileError
 from wingbeat.geometry import Rectangular
@@ -31,7 +33,11 @@ from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.gears import GearTrain
 from wingbeat.structures import Material, material
 
-KINDS = {"crank-drive": CrankDriveDesign, "drag-parity": DragParityDesign}
+KINDS = {
+    "crank-drive": CrankDriveDesign,
+    "drag-parity": DragParityDesign,
+    "hybrid-actuator": HybridActuatorDesign,
+}
 
 
 @dataclass(frozen=True)
@@ -82,7 +88,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 def validate(
     data: dict[str, Any], source: str = "<design>"
-) -> ResolvedCrankDrive | ResolvedDragParity:
+) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator:
     """Validate a parsed design table and build its derived objects.
 
     Raises
@@ -101,6 +107,8 @@ def validate(
         raise _first_error(exc, data, KINDS[kind]) from None
     if kind == "drag-parity":
         return resolve_drag_parity(design, source)
+    if kind == "hybrid-actuator":
+        return resolve_hybrid_actuator(design, source)
     gear_train = GearTrain.from_dict(design.gear_train, key="gear_train")
     try:
         mat = material(design.wing.material)
@@ -118,7 +126,9 @@ def validate(
     return ResolvedCrankDrive(design, gear_train, mat, mech, source)
 
 
-def load_design(path: str | Path) -> ResolvedCrankDrive | ResolvedDragParity:
+def load_design(
+    path: str | Path,
+) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator:
     """Read and validate a design file (see :func:`validate`)."""
     return validate(read_toml(path), source=str(path))
 

@@ -1,0 +1,7 @@
+"""Case ``hybrid-actuator`` (placeholder until the comparison is written)."""
+
+PAPER = {}
+
+
+def comparison(run):
+    return []
