@@ -15,11 +15,11 @@ Every table forbids unknown keys; physical values are strings with units. See
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
 from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
@@ -31,6 +31,7 @@ from wingbeat.dynamics.hybrid import CorrelatedFlappingSystem, HybridKinematics
 from wingbeat.errors import DesignError
 from wingbeat.geometry import Rectangular
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
+from wingbeat.units import parse_quantity
 
 __all__ = [
     "HybridActuatorDesign",
@@ -120,12 +121,28 @@ class WingTable(Strict):
         return self
 
 
+def _kinematic_or_angle(value):
+    """``"kinematic"`` -> None (resolved later); anything else must be an angle > 0."""
+    if value == "kinematic":
+        return None
+    try:
+        si = parse_quantity(value, "angle", key="")
+    except DesignError as err:
+        raise ValueError(f'{err.problem}; "kinematic" or {err.allowed}') from None
+    if not si > 0:
+        raise ValueError('must be "kinematic" or an angle greater than 0 rad')
+    return si
+
+
+_KinematicOrAngle = Annotated[float | None, BeforeValidator(_kinematic_or_angle)]
+
+
 class RotationTable(Strict):
     """``[rotation]``: the correlation α(φ) and the passive-hinge comparison."""
 
     mid_stroke_angle_of_attack: Quantity("angle", gt=0) = "45 deg"
     end_stroke_angle_of_attack: Quantity("angle", gt=0) = "90 deg"
-    reference_amplitude: Quantity("angle", gt=0) | Literal["kinematic"] = "kinematic"
+    reference_amplitude: _KinematicOrAngle = "kinematic"
     passive_hinge_stiffness: Quantity("rotational_stiffness", gt=0)
     passive: bool = True
 
@@ -225,7 +242,7 @@ def resolve(design: HybridActuatorDesign, source: str) -> ResolvedHybridActuator
         (-k.delta1_amplitude, k.delta1_amplitude), (min(d2), max(d2)), key="transmission"
     )
     ref = design.rotation.reference_amplitude
-    if ref == "kinematic":  # half the neutral kinematic stroke at δ1 = ±A
+    if ref is None:  # "kinematic": half the neutral kinematic stroke at δ1 = ±A
         ref = 0.5 * float(tr.stroke_totals(k.delta1_amplitude, 0.0)[0])
     if design.wing.marker_mass > 0 and not design.wing.marker_radii:
         raise DesignError(

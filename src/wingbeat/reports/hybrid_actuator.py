@@ -338,6 +338,12 @@ def figures(r: HybridRun) -> dict[str, plt.Figure]:
     return figs
 
 
+def _label(key: str) -> str:
+    """``delta2_plus75um`` -> ``δ2 = +75 µm``."""
+    v = key.removeprefix("delta2_").replace("plus", "+").replace("minus", "−")
+    return f"δ2 = {v.removesuffix('um')} µm"
+
+
 def _fig_kinematic(r: HybridRun):
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     um = r.kin_delta2 * 1e6
@@ -365,8 +371,7 @@ def _fig_trajectories(r: HybridRun):
         for i, (name, color) in enumerate((("left", "C0"), ("right", "C3"))):
             y = np.degrees(np.concatenate([c.stroke[:, i], c.stroke[1:, i]]))
             ax.plot(t, y, color=color, label=f"φ_{name[0].upper()}")
-        ax.set(ylabel="φ [deg]", title=k.replace("delta2_", "δ2 = ").replace("plus", "+")
-               .replace("minus", "−").replace("um", " µm"))  # fmt: skip
+        ax.set(ylabel="φ [deg]", title=_label(k))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8, ncol=2)
     axes[-1, 0].set_xlabel("time [ms]")
@@ -437,9 +442,7 @@ def _fig_passive(r: HybridRun):
             axes[0].plot(t, np.degrees(c.stroke[:, i]), style, color=color,
                          label=f"{label}, {'LR'[i]}")  # fmt: skip
             axes[1].plot(t, np.degrees(c.rotation[:, i]), style, color=color)
-    axes[0].set(
-        ylabel="stroke φ [deg]", title=f"Rotation models at {k.replace('delta2_', 'δ2 = ')}"
-    )
+    axes[0].set(ylabel="stroke φ [deg]", title=f"Rotation models at {_label(k)}")
     axes[1].set(ylabel="rotation ψ [deg]", xlabel="time [ms]")
     axes[0].legend(fontsize=7, ncol=2)
     for ax in axes:
