@@ -126,3 +126,52 @@ def _allowed(dimension: str) -> str:
     ex = examples.get(dimension)
     base = f"expected a {dimension} with units"
     return f"{base}, e.g. {ex}" if ex else base
+
+
+def split_quantity(text: object, key: str) -> tuple[float, str]:
+    """``"20 Hz"`` -> ``(20.0, "Hz")``; a bare number -> ``(x, "")`` (for sweep ranges).
+
+    Raises DesignError naming ``key`` if the text is not a finite quantity.
+    """
+    if isinstance(text, bool):
+        raise DesignError(key, text, "expected a number or a quantity with units")
+    if isinstance(text, int | float):
+        value, unit = float(text), ""
+    else:
+        try:
+            q = registry().Quantity(str(text).strip())
+        except Exception as exc:  # pint raises several unrelated types
+            raise DesignError(
+                key, text, f"cannot parse as a quantity ({type(exc).__name__})",
+                'a number with units, e.g. "20 Hz"',
+            ) from None  # fmt: skip
+        if not isinstance(q, pint.Quantity):
+            value, unit = float(q), ""
+        else:
+            value, unit = float(q.magnitude), f"{q.units:~C}" if not q.dimensionless else ""
+    if not math.isfinite(value):
+        raise DesignError(key, text, "value is not finite", "expected a finite number")
+    return value, unit
+
+
+def convert(value: float, unit: str, to_unit: str, key: str) -> float:
+    """Convert ``value unit`` to ``to_unit`` (DesignError if the dimensions differ)."""
+    if unit == to_unit:
+        return float(value)
+    ureg = registry()
+    try:
+        return float(ureg.Quantity(value, unit or "").to(to_unit or "").magnitude)
+    except pint.DimensionalityError:
+        raise DesignError(
+            key, f"{value:g} {unit}".strip(), f"units do not match {to_unit or 'a bare number'}"
+        ) from None
+
+
+def to_si(value: float, unit: str) -> tuple[float, str]:
+    """``(value, unit)`` in SI base units: ``(20, "Hz") -> (20.0, "1 / s")``."""
+    if not unit:
+        return float(value), ""
+    q = registry().Quantity(value, unit).to_base_units()
+    if q.dimensionless:  # angles: pint's radian is dimensionless
+        return float(q.magnitude), "rad"
+    return float(q.magnitude), f"{q.units:~C}"

@@ -153,3 +153,84 @@ def test_check_accepts_drag_parity(tmp_path):
     proc = _run(["check", "drag-parity"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "valid drag-parity design 'drag-parity' (transmission ratio" in proc.stdout
+
+
+# ---- hybrid-actuator design -------------------------------------------------------------
+HYBRID = CASES["hybrid-actuator"].design_path.read_text()
+
+
+def _edit_hy(key: str, value: str) -> str:
+    """Replace the value of the first line ``key = ...`` (values may be recalibrated, keys
+    stay), checking that exactly that line changed."""
+    pattern = re.compile(rf"^{re.escape(key)} = .*$", re.MULTILINE)
+    assert pattern.search(HYBRID), key  # the edit must really change the file
+    return pattern.sub(f"{key} = {value}", HYBRID, count=1)
+
+
+BAD_HYBRID = {
+    "hy_unknown_key": (
+        _edit_hy("chord", '"4 mm"').replace('chord = "4 mm"', 'chrd = "4 mm"', 1),
+        r"^wingbeat: error: wing\.chrd: unknown key .*allowed keys: .*chord",
+    ),
+    "hy_wrong_unit": (
+        _edit_hy("L1", '"400 mN"'),
+        r"^wingbeat: error: transmission\.L1: wrong units: mN is not a length",
+    ),
+    "hy_negative_mass": (
+        _edit_hy("mass", '"-0.6 mg"'),
+        r"^wingbeat: error: wing\.mass: must be greater than 0 kg \(got '-0\.6 mg'",
+    ),
+    "hy_delta2_equal": (  # the boundary of delta2_max <= delta2_min
+        _edit_hy("delta2_max", '"-75 um"'),
+        r"^wingbeat: error: kinematics: delta2_max must be greater than delta2_min",
+    ),
+    "hy_cannot_assemble": (
+        _edit_hy("delta1_amplitude", '"600 um"'),
+        r"^wingbeat: error: transmission: the hybrid four-bar .*cannot assemble at "
+        r"delta1 = -600 um",
+    ),
+    "hy_marker_beyond_span": (
+        _edit_hy("marker_radii", '["7 mm", "16 mm"]'),
+        r"^wingbeat: error: wing: marker radius 16 mm lies beyond the span",
+    ),
+    "hy_nan": (
+        _edit_hy("stiffness", '"nan N/m"'),
+        r"^wingbeat: error: actuator\.stiffness: value is not finite",
+    ),
+}
+
+
+def _check_exit_2(tmp_path, text, pattern, command):
+    design = tmp_path / "design.toml"
+    design.write_text(text)
+    out = tmp_path / "out"
+    args = [command, str(design)] + (["--out", str(out)] if command == "run" else [])
+    proc = _run(args, tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert re.search(pattern, lines[0]), lines[0]
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.toml"]
+
+
+@pytest.mark.parametrize("name", sorted(BAD_HYBRID))
+def test_bad_hybrid_design_exits_2_with_one_line(tmp_path, name):
+    # `check` only (each `run` would start the same validation in a slower process)
+    _check_exit_2(tmp_path, *BAD_HYBRID[name], "check")
+
+
+def test_bad_hybrid_run_writes_nothing(tmp_path):
+    # the assembly check comes after parsing: `run` must still fail before writing
+    _check_exit_2(tmp_path, *BAD_HYBRID["hy_cannot_assemble"], "run")
+
+
+def test_check_accepts_hybrid_actuator(tmp_path):
+    proc = _run(["check", "hybrid-actuator"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    # 1/L3 = 1/(300 um) = 3333 rad/m: the neutral ratio (tests/unit/test_hybrid_transmission)
+    assert "valid hybrid-actuator design 'hybrid-actuator' (transmission ratio 3333 rad/m" in (
+        proc.stdout
+    )

@@ -16,11 +16,13 @@ References built here, not by the library:
   ``±½ρ C_L(α) φ̇² ∫cr³dr cos φ`` (+ left wing, at +y_B; − right);
 - for the passive variant, ``ω_W = (ψ̇, −φ̇ cos ψ, φ̇ sin ψ)`` and ``T = ½ ωᵀ I_W ω``.
 
-Compile time: every model is turned into array leaves (``arrays_as_leaves``) and the
-integrations share two compilations (aero off, aero on); the steady state at the design
-point is reached by a plain transient (Floquet multipliers ≈ 0.1, so 13 periods shrink
-the transient below 1e-12) instead of the shooting solver, whose compilation alone
-takes longer than this whole module. Periodicity is checked explicitly.
+Compile time: every model is turned into array leaves (``arrays_as_leaves``, without
+weak types) so models that differ only in numbers share a compilation: one integrator
+without aero, one with, one evaluation of the 1-DOF model, one of the passive model and
+``flapping_cycle``'s. The steady state at the design point is reached by a plain
+transient (Floquet multipliers ≈ 0.1, so 13 periods shrink the transient below 1e-12)
+instead of ``periodic_steady_state``, whose shooting solver alone takes ~35 s to
+compile; periodicity is checked explicitly instead.
 """
 
 from __future__ import annotations
@@ -71,8 +73,12 @@ def alpha_ref(phi, ref, mid=np.pi / 4, end=np.pi / 2, center=0.0):
 
 
 # ---- stroke maps from eq. (1) and their finite differences ------------------------------
+_eq1 = jax.jit(lambda d1, d2, side: finio_eq1(d1, d2, side, **LINKS), static_argnums=2)
+
+
 def phi_eq1(d1, d2, side):
-    return np.asarray(finio_eq1(d1, d2, side, **LINKS))
+    """φ [rad] of eq. (1) (jitted: eager dispatch would compile op by op per shape)."""
+    return np.asarray(_eq1(jnp.asarray(d1, dtype=float), jnp.asarray(d2, dtype=float), side))
 
 
 def dphi(d1, d2, side, h=1e-7):
@@ -96,7 +102,9 @@ def reduced_mass(d1, d2, inertia):
 
 
 # ---- model factories ---------------------------------------------------------------------
-def correlated(delta2, inertia=(I_WING, I_WING), aero=True, amplitude=V_AMP, aeros=None, corrs=None):
+def correlated(
+    delta2, inertia=(I_WING, I_WING), aero=True, amplitude=V_AMP, aeros=None, corrs=None
+):
     wing_aero = StrokePlaneAero.from_planform(Rectangular(span=SPAN, chord=CHORD), COEFFS)
     corr = RotationCorrelation(PHI_REF)
     model = CorrelatedFlappingSystem(
@@ -107,7 +115,13 @@ def correlated(delta2, inertia=(I_WING, I_WING), aero=True, amplitude=V_AMP, aer
         actuator=LinearPiezoActuator(K_ACT, F_PER_V),
         drive=SinusoidalVoltage(amplitude, FREQ),
     )
-    return arrays_as_leaves(model)
+    return _leaves(model)
+
+
+def _leaves(model):
+    """``arrays_as_leaves``, then float64 without weak types: models built from Python
+    or NumPy floats then have identical leaf types and share one compilation."""
+    return jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=float), arrays_as_leaves(model))
 
 
 # =========================================================================================
@@ -149,9 +163,7 @@ def strip_loads(phi, phi_dot, alpha, span=SPAN, chord=CHORD, n=4000, rho=RHO_AIR
     e_r = np.array([np.cos(phi), np.sin(phi), 0.0])
     e_t = np.array([-np.sin(phi), np.cos(phi), 0.0])  # direction of motion for φ̇ > 0
     q = 0.5 * rho * (r * phi_dot) ** 2 * chord * dr  # dynamic pressure × strip area
-    d_f = np.outer(q * cl(alpha), [0.0, 0.0, 1.0]) - np.outer(
-        q * cd(alpha) * np.sign(phi_dot), e_t
-    )
+    d_f = np.outer(q * cl(alpha), [0.0, 0.0, 1.0]) - np.outer(q * cd(alpha) * np.sign(phi_dot), e_t)
     d_m = np.cross(r[:, None] * e_r, d_f)
     return d_f.sum(0), d_m.sum(0)
 
@@ -183,7 +195,9 @@ class TestStrokePlaneAero:
         e_t = np.array([-np.sin(phi), np.cos(phi), 0.0])
         h = 0.5 * RHO_AIR * phi_dot**2
         assert np.sign(f @ e_t) == -np.sign(phi_dot)
-        assert f @ e_t == pytest.approx(-np.sign(phi_dot) * h * cd(alpha) * self.aero.cr2, rel=1e-13)
+        assert f @ e_t == pytest.approx(
+            -np.sign(phi_dot) * h * cd(alpha) * self.aero.cr2, rel=1e-13
+        )
         assert f[2] > 0 and f[2] == pytest.approx(h * cl(alpha) * self.aero.cr2, rel=1e-13)
         damping = float(self.aero.stroke_damping(phi_dot, alpha))
         assert m[2] == pytest.approx(damping, rel=1e-14)
@@ -203,24 +217,39 @@ class TestStrokePlaneAero:
 # =========================================================================================
 # 2. The 1-DOF correlated model
 # =========================================================================================
+N_EVAL = 12  # batch size of every _evaluate call (a new shape would recompile)
+# one compilation serves every aero-on CorrelatedFlappingSystem (array leaves)
+_evaluate = eqx.filter_jit(
+    jax.vmap(lambda model, t, y: (model.vector_field(t, y), model.mass_matrix(y[:1])),
+             in_axes=(None, 0, 0))
+)  # fmt: skip
+
+
+def _mass(model, d1):
+    """M(δ1) [kg] at the given δ1 (at most N_EVAL values), δ̇1 = 0."""
+    d1 = np.atleast_1d(d1)
+    y = np.zeros((N_EVAL, 2))
+    y[: len(d1), 0] = d1
+    _, m = _evaluate(model, jnp.zeros(N_EVAL), jnp.asarray(y))
+    assert m.shape == (N_EVAL, 1, 1)
+    return np.asarray(m)[: len(d1), 0, 0]
+
+
 def test_mass_matrix_at_neutral_is_twice_inertia_times_ratio_squared():
-    model = correlated(0.0, aero=False)
-    m = np.asarray(model.mass_matrix(jnp.zeros(1)))
-    assert m.shape == (1, 1)
+    model = correlated(0.0)
     r0 = float(dphi(0.0, 0.0, "left"))  # FD of eq. (1), ~1e-12 relative
     assert r0 == pytest.approx(1 / LINKS["L3"], rel=1e-9)  # the closed form 1/L3
-    assert m[0, 0] == pytest.approx(2 * I_WING * r0**2, rel=1e-8)
+    assert float(_mass(model, 0.0)[0]) == pytest.approx(2 * I_WING * r0**2, rel=1e-8)
 
 
-@pytest.mark.parametrize("d1_um, d2_um", [(-250.0, 40.0), (120.0, -60.0), (290.0, 75.0)])
-def test_mass_matrix_off_neutral(d1_um, d2_um):
-    d1, d2 = d1_um * UM, d2_um * UM
-    model = correlated(d2, inertia=I_ASYM, aero=False)
-    m = float(np.asarray(model.mass_matrix(jnp.array([d1])))[0, 0])
-    assert m == pytest.approx(float(reduced_mass(d1, d2, I_ASYM)), rel=1e-8)
-    # the wings' ratios differ here, so swapping the inertias would be caught
-    swapped = float(reduced_mass(d1, d2, I_ASYM[::-1]))
-    assert abs(swapped - m) > 1e-4 * m
+def test_mass_matrix_off_neutral():
+    d1 = np.array([-250.0, 120.0, 290.0, 0.0]) * UM
+    for d2 in (40 * UM, -60 * UM, 75 * UM):
+        m = _mass(correlated(d2, inertia=I_ASYM), d1)
+        expected = reduced_mass(d1, d2, I_ASYM)
+        np.testing.assert_allclose(m, expected, rtol=1e-8)
+        # the wings' ratios differ here, so swapping the inertias would be caught
+        assert np.all(np.abs(reduced_mass(d1, d2, I_ASYM[::-1]) - m) > 1e-4 * m)
 
 
 @pytest.fixture(scope="module")
@@ -236,12 +265,12 @@ def eom_model():
 def test_equation_of_motion_equals_hand_derivation(eom_model):
     d2 = 40 * UM
     rng = np.random.default_rng(7)
-    n = 12
+    n = N_EVAL
     d1 = rng.uniform(-290, 290, n) * UM
     v = rng.uniform(-0.4, 0.4, n)  # [m/s]: 0.06 m/s is the design point's peak rate
     t = rng.uniform(0, 1 / FREQ, n)
-    f = eqx.filter_jit(lambda m, t, y: jax.vmap(m.vector_field)(t, y))
-    out = np.asarray(f(eom_model, jnp.asarray(t), jnp.stack([d1, v], -1)))
+    out, mass = _evaluate(eom_model, jnp.asarray(t), jnp.stack([d1, v], -1))
+    out, mass = np.asarray(out), np.asarray(mass)[:, 0, 0]
     np.testing.assert_array_equal(out[:, 0], v)
     # hand derivation
     spans, chords = (SPAN, 13e-3), (CHORD, 3.5e-3)
@@ -260,6 +289,7 @@ def test_equation_of_motion_equals_hand_derivation(eom_model):
         moment = -0.5 * RHO_AIR * cd(alphas[i](p)) * w * np.abs(w) * chords[i] * spans[i] ** 4 / 4
         gen_aero += moment * dp
     drive = F_PER_V * V_AMP * np.sin(2 * np.pi * FREQ * t)
+    np.testing.assert_allclose(mass, m, rtol=1e-8)
     terms = np.stack([drive, -K_ACT * d1, -0.5 * mp * v**2, gen_aero])
     expected = terms.sum(0) / m
     scale = np.abs(terms).sum(0) / m
@@ -369,7 +399,8 @@ def test_symmetric_control_gives_equal_strokes_and_no_yaw(cycles):
     assert abs(cyc.mean_torque_B[0]) < 1e-13 * per_wing
     np.testing.assert_allclose(yaw[:, 0], -yaw[:, 1], rtol=0, atol=1e-13 * per_wing)
     # mirror symmetry also cancels roll (z) and keeps lift equal
-    np.testing.assert_allclose(cyc.torque_B[:, 0, 2], -cyc.torque_B[:, 1, 2], atol=1e-20)
+    roll = cyc.torque_B[:, :, 2]
+    np.testing.assert_allclose(roll[:, 0], -roll[:, 1], atol=1e-13 * np.abs(roll).max())
     np.testing.assert_allclose(cyc.mean_lift[0], cyc.mean_lift[1], rtol=1e-14)
 
 
@@ -400,6 +431,11 @@ def test_body_loads_equal_per_wing_lift_and_yaw_written_out(cycles, d2_um):
         lift = 0.5 * RHO_AIR * cl(a) * w**2 * cr2
         yaw = sign * 0.5 * RHO_AIR * cl(a) * w**2 * cr3 * np.cos(phi)
         np.testing.assert_allclose(cyc.stroke[:, i], phi, rtol=0, atol=1e-12)
+        # equivalent rotation ψ = −sign(φ̇)(π/2 − α) (wing_motion); skip the two turning
+        # points, where sign(φ̇) is decided by round-off
+        turning = np.abs(w) < 1e-3 * np.abs(w).max()
+        psi = -np.sign(w) * (np.pi / 2 - a)
+        np.testing.assert_allclose(cyc.rotation[~turning, i], psi[~turning], atol=1e-12)
         # φ̇ from FD of eq. (1): ~1e-12 relative; integrator error does not enter (both
         # sides use the same sampled state); 1e-8 of the peak
         np.testing.assert_allclose(cyc.force_B[:, i, 2], lift, rtol=0, atol=1e-8 * lift.max())
@@ -438,37 +474,26 @@ def passive():
         actuators=(LinearPiezoActuator(K_ACT, F_PER_V),),
         drives=(SinusoidalVoltage(0.0, FREQ),),
     )
-    return arrays_as_leaves(model)
+    return _leaves(model)
 
 
-def test_passive_coordinates_and_mass_matrix(passive):
-    assert passive.kinematics.coordinate_names == ("delta1", "psi_L", "psi_R")
-    q = np.array([-150 * UM, 0.4, -0.7])
-    ang = np.asarray(passive.kinematics.wing_angles(jnp.asarray(q)))
-    np.testing.assert_allclose(ang[:, 1], q[1:], rtol=0, atol=0)
-    m = np.asarray(passive.mass_matrix(jnp.asarray(q)))
-    expected = np.zeros((3, 3))
-    for i, s in enumerate(SIDES):
-        inertia = np.asarray(passive.wings[i].inertia_W)
-        c, sn = np.cos(q[1 + i]), np.sin(q[1 + i])
-        r = float(dphi(q[0], PASSIVE_D2, s))
-        np.testing.assert_allclose(ang[i, 0], phi_eq1(q[0], PASSIVE_D2, s), atol=1e-12)
-        # ω_W = (ψ̇, −φ' δ̇ cos ψ, φ' δ̇ sin ψ): T = ½ ωᵀ I ω
-        b = np.array([0.0, -r * c, r * sn])  # ∂ω/∂δ̇
-        e = np.zeros(3)
-        e[0] = 1.0  # ∂ω/∂ψ̇
-        expected[0, 0] += b @ inertia @ b
-        expected[0, 1 + i] = expected[1 + i, 0] = e @ inertia @ b
-        expected[1 + i, 1 + i] = e @ inertia @ e
-    # FD of φ' (~1e-12 relative) enters squared: 1e-8 of each entry's natural scale
-    tol = 1e-8 * np.sqrt(np.outer(np.diag(expected), np.diag(expected)))
-    np.testing.assert_array_less(np.abs(m - expected), tol)
+def _passive_power(model, t, y):
+    """``(dE/dt, Σ|spring power|, M(q))`` at one state; dE/dt = ∇E · f(y)."""
+    f = model.vector_field(t, y)
+    q, qd = y[:3], y[3:]
+    springs = jnp.sum(jnp.abs(jax.grad(model.potential_energy)(q) * qd))
+    return jax.jvp(model.energy, (y,), (f,))[1], springs, model.mass_matrix(q)
 
 
-def test_passive_variant_conserves_energy(passive):
-    """Hinge and actuator springs only: dE/dt = ∇E · f(y) = 0 at arbitrary states."""
+_passive_eval = eqx.filter_jit(jax.vmap(_passive_power, in_axes=(None, 0, 0)))
+N_PASSIVE = 8
+Q_CHECK = np.array([-150 * UM, 0.4, -0.7])  # mass matrix check point
+
+
+@pytest.fixture(scope="module")
+def passive_eval(passive):
     rng = np.random.default_rng(3)
-    n = 8
+    n = N_PASSIVE
     y = np.column_stack(
         [
             rng.uniform(-280, 280, n) * UM,
@@ -477,20 +502,38 @@ def test_passive_variant_conserves_energy(passive):
             rng.uniform(-500, 500, (n, 2)),
         ]
     )
+    y[0, :3] = Q_CHECK
     t = rng.uniform(0, 1 / FREQ, n)
+    return tuple(np.asarray(v) for v in _passive_eval(passive, jnp.asarray(t), jnp.asarray(y)))
 
-    def power(model, t, y):
-        f = model.vector_field(t, y)
-        q, qd = y[:3], y[3:]
-        # the scale of the exchange: each spring's power alone
-        v = model.potential_energy
-        springs = jnp.abs(jax.grad(v)(q) * qd)
-        return jax.jvp(model.energy, (y,), (f,))[1], jnp.sum(springs)
 
-    de, scale = eqx.filter_jit(jax.vmap(power, in_axes=(None, 0, 0)))(
-        passive, jnp.asarray(t), jnp.asarray(y)
-    )
-    de, scale = np.asarray(de), np.asarray(scale)
+def test_passive_coordinates_and_mass_matrix(passive, passive_eval):
+    assert passive.kinematics.coordinate_names == ("delta1", "psi_L", "psi_R")
+    q = Q_CHECK
+    ang = np.asarray(passive.kinematics.wing_angles(jnp.asarray(q)))
+    np.testing.assert_allclose(ang[:, 1], q[1:], rtol=0, atol=0)
+    m = passive_eval[2][0]
+    expected = np.zeros((3, 3))
+    for i, s in enumerate(SIDES):
+        inertia = np.asarray(passive.wings[i].inertia_W)
+        c, sn = np.cos(q[1 + i]), np.sin(q[1 + i])
+        r = float(dphi(q[0], PASSIVE_D2, s))
+        np.testing.assert_allclose(ang[i, 0], phi_eq1(q[0], PASSIVE_D2, s), atol=1e-12)
+        # ω_W = (ψ̇, −φ' δ̇ cos ψ, φ' δ̇ sin ψ): T = ½ ωᵀ I ω
+        b = np.array([0.0, -r * c, r * sn])  # ∂ω/∂δ̇
+        e = np.array([1.0, 0.0, 0.0])  # ∂ω/∂ψ̇
+        expected[0, 0] += b @ inertia @ b
+        expected[0, 1 + i] = expected[1 + i, 0] = e @ inertia @ b
+        expected[1 + i, 1 + i] = e @ inertia @ e
+    assert np.all(np.abs(expected[0, 1:]) > 0)  # the wings' product of inertia couples ψ, δ1
+    # FD of φ' (~1e-12 relative) enters squared: 1e-8 of each entry's natural scale
+    tol = 1e-8 * np.sqrt(np.outer(np.diag(expected), np.diag(expected)))
+    np.testing.assert_array_less(np.abs(m - expected), tol)
+
+
+def test_passive_variant_conserves_energy(passive_eval):
+    """Hinge and actuator springs only: dE/dt = ∇E · f(y) = 0 at arbitrary states."""
+    de, scale, _ = passive_eval
     assert np.all(scale > 1e-7)
     # round-off of a sum of terms of size `scale`: 1e-12 is ~1e4 ε
     np.testing.assert_array_less(np.abs(de), 1e-12 * scale)

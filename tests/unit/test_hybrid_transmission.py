@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import re
 
+import equinox as eqx
 import jax
 import numpy as np
 import pytest
@@ -56,9 +57,13 @@ def _fd_ratio(delta1, delta2, side, lengths=PAPER, h=1e-9):
     Step 1e-9 m: round-off ε φ / h ≈ 3e-7 rad/m dominates the truncation h² φ'''/6,
     ≈ 1e-10 of φ' ≈ 3e3 rad/m.
     """
-    return (_eq1(delta1 + h, delta2, side, **lengths) - _eq1(delta1 - h, delta2, side, **lengths)) / (
-        2 * h
-    )
+    return (
+        _eq1(delta1 + h, delta2, side, **lengths) - _eq1(delta1 - h, delta2, side, **lengths)
+    ) / (2 * h)
+
+
+# the library's autodiff ratios, vectorised and jitted (eager dispatch is slow)
+_ratios = eqx.filter_jit(lambda tr, d1, d2: jax.vmap(tr.transmission_ratios)(d1, d2))
 
 
 # ---- (a) eq. (1) = loop closure --------------------------------------------------------
@@ -184,7 +189,7 @@ def test_stroke_totals_strictly_monotonic_in_delta2():
 @pytest.mark.parametrize("lengths", [PAPER, OTHER], ids=["paper", "other"])
 def test_transmission_ratio_at_neutral_is_one_over_L3(lengths):
     tr = HybridTransmission(**lengths)
-    r = np.asarray(tr.transmission_ratios(0.0, 0.0))
+    r = np.asarray(_ratios(tr, np.zeros(1), np.zeros(1)))[0]
     # closed form (module docstring): 1/L3; autodiff of a closed form: ~1e-13 relative
     np.testing.assert_allclose(r, 1.0 / lengths["L3"], rtol=1e-12)
     for i, side in enumerate(SIDES):
@@ -194,7 +199,7 @@ def test_transmission_ratio_at_neutral_is_one_over_L3(lengths):
 
 def test_transmission_ratio_equals_finite_difference_off_neutral():
     g1, g2 = (g.ravel() for g in np.meshgrid(np.linspace(-D1, D1, 13), np.linspace(-D2, D2, 7)))
-    r = np.asarray(jax.vmap(TR.transmission_ratios)(g1, g2))  # (n, 2)
+    r = np.asarray(_ratios(TR, g1, g2))  # (n, 2)
     for i, side in enumerate(SIDES):
         np.testing.assert_allclose(r[:, i], _fd_ratio(g1, g2, side), rtol=1e-8)
         assert np.ptp(r[:, i]) > 0.1 * np.mean(r[:, i])  # not constant: the check bites
@@ -207,7 +212,9 @@ def test_check_assembly_passes_over_the_paper_range():
 
 
 def test_check_assembly_names_delta1_when_the_range_is_too_large():
-    with pytest.raises(AssemblyError, match=r"^transmission: .*cannot assemble at delta1 = -500 um"):
+    with pytest.raises(
+        AssemblyError, match=r"^transmission: .*cannot assemble at delta1 = -500 um"
+    ):
         TR.check_assembly((-500 * UM, 500 * UM), (-D2, D2))
     with pytest.raises(AssemblyError, match=r"^linkage: "):
         TR.check_assembly((-500 * UM, 500 * UM), (-D2, D2), key="linkage")

@@ -33,7 +33,9 @@ __all__ = [
     "Simulation",
     "periodic_samples",
     "periodic_steady_state",
+    "periodic_steady_state_batch",
     "simulate",
+    "stack_models",
     "transient_state",
 ]
 
@@ -44,7 +46,11 @@ def arrays_as_leaves(model):
     Compiled solvers treat Python floats as constants and recompile for each new
     value; with array leaves, models that differ only in numbers share one compilation.
     """
-    return jax.tree_util.tree_map(lambda x: jnp.asarray(x) if isinstance(x, float) else x, model)
+    # NumPy floats too, as weakly typed Python floats: "0.5" and np.float64(0.5) then
+    # give identical array leaves (same dtype and weak type, so one compilation)
+    return jax.tree_util.tree_map(
+        lambda x: jnp.asarray(float(x)) if isinstance(x, float | np.floating) else x, model
+    )
 
 
 @dataclass(frozen=True)
@@ -100,7 +106,11 @@ def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None):
         (t1 - t0) / 200,
         y0,
         saveat=saveat,
-        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        # dtmin: a state gone non-finite (e.g. a linkage driven through toggle) makes
+        # every step fail; stop there instead of shrinking the step until max_steps
+        stepsize_controller=diffrax.PIDController(
+            rtol=rtol, atol=atol, dtmin=(t1 - t0) * 1e-10, force_dtmin=False
+        ),
         max_steps=max_steps,
         throw=False,
         adjoint=adjoint if adjoint is not None else diffrax.RecursiveCheckpointAdjoint(),
@@ -190,8 +200,7 @@ def _transient(model, y_guess, period, transient, rtol, atol, max_steps):
     return sol.ys[-1], sol.result == diffrax.RESULTS.successful
 
 
-@eqx.filter_jit
-def _periodic(model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps):
+def _periodic_core(model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps):
     y_star, root_ok, res = _shoot(
         model, y_start, period, scale, rtol, atol, max_steps, newton_steps
     )
@@ -200,6 +209,127 @@ def _periodic(model, y_start, period, scale, n_samples, rtol, atol, max_steps, n
     ts, ys, samp_ok = _sample(model, y_star, period, n_samples, rtol, atol, max_steps)
     ok = root_ok & samp_ok & (res < 1e4 * rtol)
     return ts, ys, mults, res, ok
+
+
+_periodic = eqx.filter_jit(_periodic_core)
+
+
+def _one_steady_state(model, y_guess, period, transient, n_samples, rtol, atol, max_steps,
+                      newton_steps):  # fmt: skip
+    """Transient (its last period sets the Newton scale) + shooting, all traceable."""
+    t_end = transient * period
+    ts = t_end - period + period * jnp.linspace(0.0, 1.0, 17)
+    sol = _solve(
+        model, y_guess, 0.0, t_end, diffrax.SaveAt(ts=ts), rtol, atol,
+        max_steps * max(transient, 1),
+    )  # fmt: skip
+    tr_ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+    mag = jnp.max(jnp.abs(sol.ys), axis=0)
+    scale = jnp.maximum(mag, 1e-3 * jnp.max(mag) + 1e-30)
+    scale = jnp.where(tr_ok, scale, 1.0)
+    y_start = jnp.where(tr_ok, sol.ys[-1], y_guess)
+    ts, ys, mults, res, ok = _periodic_core(
+        model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps
+    )
+    ok = ok & tr_ok & jnp.all(jnp.isfinite(ys))
+    code = jnp.where(tr_ok, jnp.where(ok, 0, 2), 1)
+    return ts, ys, mults, res, code
+
+
+_BATCH_MESSAGES = (
+    "",
+    "transient integration failed (step limit or non-finite state)",
+    "shooting did not converge",
+)
+
+
+@eqx.filter_jit
+def _batch(dynamic, static, y_guess, periods, transient, n_samples, rtol, atol, max_steps,
+           newton_steps):  # fmt: skip
+    def one(dyn, period):
+        model = eqx.combine(dyn, static)
+        return _one_steady_state(
+            model, y_guess, period, transient, n_samples, rtol, atol, max_steps, newton_steps
+        )
+
+    return jax.vmap(one)(dynamic, periods)
+
+
+def stack_models(models):
+    """Stack models that differ only in array leaves into one batched model.
+
+    Returns ``(dynamic, static)`` for :func:`periodic_steady_state_batch`: array leaves
+    stacked on a new leading axis, everything else shared. Raises ``ValueError`` if the
+    models differ in structure or in a non-array leaf (then they cannot share a batch).
+    """
+    models = [arrays_as_leaves(m) for m in models]
+    parts = [eqx.partition(m, eqx.is_array) for m in models]
+    static = parts[0][1]
+    s_leaves, s_def = jax.tree_util.tree_flatten(static)
+    for _, st in parts[1:]:
+        leaves, tdef = jax.tree_util.tree_flatten(st)
+        if tdef != s_def or any(
+            a is not b and a != b for a, b in zip(leaves, s_leaves, strict=True)
+        ):
+            raise ValueError("models differ in structure or in a non-array value; cannot batch")
+    dynamic = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *[p[0] for p in parts])
+    return dynamic, static
+
+
+def periodic_steady_state_batch(
+    models,
+    y_guess,
+    transient_periods=20,
+    n_samples=201,
+    rtol=1e-9,
+    atol=1e-12,
+    max_steps=50_000,
+    newton_steps=20,
+):
+    """Periodic steady states of many models at once (``vmap`` over one compiled solve).
+
+    Parameters
+    ----------
+    models : sequence of models
+        Same structure, differing only in numbers (e.g. one design at several drive
+        frequencies); each needs ``vector_field`` and ``period``.
+    y_guess : array (m,)
+        Common starting state at t = 0 [SI].
+    transient_periods, n_samples, rtol, atol, max_steps, newton_steps
+        As in :func:`periodic_steady_state` (the Newton scale comes from the last
+        transient period).
+
+    Returns
+    -------
+    list of PeriodicSolution
+        One per model, in order; failures reported in ``success`` / ``message``.
+    """
+    dynamic, static = stack_models(models)
+    periods = jnp.asarray([float(m.period) for m in models])
+    ts, ys, mults, res, code = _batch(
+        dynamic, static, jnp.asarray(y_guess, dtype=float), periods, int(transient_periods),
+        int(n_samples), rtol, atol, max_steps, newton_steps,
+    )  # fmt: skip
+    ts, ys, mults, res, code = (np.asarray(a) for a in (ts, ys, mults, res, code))
+    out = []
+    for i in range(len(models)):
+        c = int(code[i])
+        msg = _BATCH_MESSAGES[c]
+        if c == 2:
+            msg += f" (residual {float(res[i]):.2e})"
+        m = mults[i]
+        out.append(
+            PeriodicSolution(
+                period=float(periods[i]),
+                time=ts[i],
+                state=ys[i],
+                floquet_multipliers=m[np.argsort(-np.abs(m))],
+                residual=float(res[i]),
+                success=c == 0,
+                message=msg,
+            )
+        )
+    return out
 
 
 def periodic_samples(

@@ -154,6 +154,119 @@ def calibrate_cmd(
         raise typer.Exit(code=1)
 
 
+@app.command("sweep")
+def sweep_cmd(
+    target: Annotated[str, typer.Argument(help="Bundled case name or design file.")],
+    out: Annotated[Path, typer.Option("--out", help="Result file (netCDF), e.g. map.nc.")],
+    vary: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--vary", help='Grid axis KEY=START:STOP:N, e.g. "drive.frequency=20 Hz:40 Hz:21".'
+        ),
+    ] = None,
+    sample: Annotated[
+        list[str] | None,
+        typer.Option("--sample", help="Random KEY=normal(MEAN, STD) or KEY=uniform(LOW, HIGH)."),
+    ] = None,
+    samples: Annotated[int, typer.Option("--samples", help="Number of random samples.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed for --sample.")] = 0,
+    metric: Annotated[
+        list[str] | None, typer.Option("--metric", help="Metric to keep (default: all).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Start a local Dask cluster with N workers.")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Use the Dask scheduler at ADDRESS.")
+    ] = None,
+    chunk: Annotated[int, typer.Option("--chunk", help="Points per batched solve.")] = 32,
+) -> None:
+    """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
+    from wingbeat.analysis.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
+    from wingbeat.design.load import read_toml
+
+    try:
+        from wingbeat.cases import CASES
+
+        path = CASES[target].design_path if target in CASES else Path(target)
+        design = read_toml(path)
+        if workers is not None and scheduler is not None:
+            raise DesignFileError("give --workers or --scheduler, not both")
+        if workers is not None and workers < 1:
+            raise DesignFileError(f"--workers: {workers} is not a number of workers >= 1")
+        spec = SweepSpec(
+            axes=tuple(parse_grid(v) for v in vary or ()),
+            samples=tuple(parse_sample(v) for v in sample or ()),
+            n_samples=samples,
+            seed=seed,
+            metrics=tuple(metric or ()),
+            chunk=chunk,
+        )
+        check_sweep(design, spec)
+        if out.suffix != ".nc":
+            raise DesignFileError(f"--out: {out} must end in .nc")
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    client = cluster = None
+    try:
+        if workers is not None or scheduler is not None:
+            from distributed import Client, LocalCluster
+
+            if scheduler is not None:
+                client = Client(scheduler)
+            else:
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+                client = Client(cluster)
+        columns = (
+            TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total} points"),
+            TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
+        )  # fmt: skip
+        with Progress(*columns, console=_err) as bar:
+            task = bar.add_task("sweep", total=spec.n_points)
+            ds = run_sweep(
+                design, spec, out, source=str(path), client=client,
+                progress=lambda done, total: bar.update(task, completed=done),
+            )  # fmt: skip
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    failed = int(ds.attrs["failed_points"])
+    print(f"{out}: {spec.n_points} points, {failed} failed, dims {dict(ds.sizes)}")
+
+
+@app.command("plot")
+def plot_cmd(
+    file: Annotated[Path, typer.Argument(help="A sweep result (netCDF) from wingbeat sweep.")],
+    metric: Annotated[
+        list[str] | None, typer.Option("--metric", help="Metric to plot (default: all).")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Folder for the PNGs (default: next to FILE).")
+    ] = None,
+) -> None:
+    """Heatmaps (two swept keys), lines (one) or histograms (samples) of sweep metrics."""
+    from wingbeat.reports.sweep import plot_sweep
+
+    try:
+        written = plot_sweep(file, metrics=metric, out_dir=out)
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    print(f"{len(written)} figures written to {written[0].parent}/")
+
+
 def _print_summary(summary: dict, rows, out_dir: Path, n_files: int) -> None:
     t = Table(title=f"wingbeat · {summary['case']}", show_header=False, box=None)
     for k, v in summary.items():

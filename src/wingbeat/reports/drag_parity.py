@@ -228,3 +228,63 @@ def _fig_trials(r: DragParityRun):
         a.legend(fontsize=8)
     fig.suptitle("Trials: PARITy vs conventional transmission")
     return fig
+
+
+# ----------------------------------------------------------------------------------------
+# sweep point (wingbeat sweep)
+# ----------------------------------------------------------------------------------------
+def _sweep_model(resolved: ResolvedDragParity):
+    """The first trial with the differential free (PARITy)."""
+    trial = next(iter(resolved.design.trials))
+    return arrays_as_leaves(build_flapping_system(resolved, trial, "parity"))
+
+
+def _sweep_metrics(model, ts, ys):
+    """Steady-period metrics (SI; jittable)."""
+    import jax
+
+    from wingbeat.analysis.flapping_cycle import cycle_metrics
+
+    m = cycle_metrics(model, ts, ys, ts[-1])
+    loads = jax.vmap(model.body_loads)(ts, ys)
+    f = jnp.mean(loads["force_B"][:-1], axis=0)
+    tq = jnp.sum(loads["torque_B"][:-1], axis=1)
+    mean, rms = jnp.mean(tq, axis=0), jnp.sqrt(jnp.mean(tq**2, axis=0))
+    out = {}
+    for i, side in enumerate(("left", "right")):
+        out[f"stroke_pp_{side}"] = m["stroke_pp"][i]
+        out[f"rotation_amplitude_{side}"] = m["rotation_amplitude"][i]
+        out[f"rotation_lag_{side}"] = m["rotation_lag"][i]
+        out[f"mean_lift_{side}"] = f[i, 2]
+    out.update(
+        mean_roll_torque=mean[ROLL], rms_roll_torque=rms[ROLL],
+        mean_yaw_torque=mean[YAW], rms_yaw_torque=rms[YAW],
+    )  # fmt: skip
+    return out
+
+
+def _sweep_point():
+    from wingbeat.analysis.sweep import PointProtocol
+
+    units = {}
+    for side in ("left", "right"):
+        units |= {f"stroke_pp_{side}": "rad", f"rotation_amplitude_{side}": "rad",
+                  f"rotation_lag_{side}": "rad", f"mean_lift_{side}": "N"}  # fmt: skip
+    units |= {k: "N m" for k in ("mean_roll_torque", "rms_roll_torque", "mean_yaw_torque",
+                                 "rms_yaw_torque")}  # fmt: skip
+    units["max_floquet_multiplier"] = "1"
+
+    def y_guess(model):
+        return jnp.zeros(2 * len(model.kinematics.coordinate_names))
+
+    def solver(resolved):
+        s = resolved.design.solver
+        return {"transient_periods": s.transient_periods, "n_samples": s.samples_per_period,
+                "rtol": s.rtol, "atol": s.rtol * 1e-3}  # fmt: skip
+
+    return PointProtocol(build=_sweep_model, y_guess=y_guess, metrics=_sweep_metrics,
+                         units=units, solver=solver)  # fmt: skip
+
+
+SWEEP_POINT = _sweep_point()
+"""How ``wingbeat sweep`` evaluates a drag-parity design: the first trial, PARITy."""

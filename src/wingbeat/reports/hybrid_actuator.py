@@ -448,3 +448,73 @@ def _fig_passive(r: HybridRun):
     for ax in axes:
         ax.grid(alpha=0.3)
     return fig
+
+
+# ----------------------------------------------------------------------------------------
+# sweep point (wingbeat sweep)
+# ----------------------------------------------------------------------------------------
+def _sweep_model(resolved: ResolvedHybridActuator):
+    """The correlated-rotation model at ``drive.frequency`` and the largest |δ2| listed."""
+    d = resolved.design
+    d2 = max(d.drive.delta2, key=lambda v: (abs(v), v))  # ties: the positive one
+    return arrays_as_leaves(build_correlated_system(resolved, d.drive.frequency, d2))
+
+
+def _sweep_metrics(model, ts, ys):
+    """Steady-period metrics (SI; jittable)."""
+    import jax
+
+    n = ys.shape[-1] // 2
+    phi = jax.vmap(model.stroke)(ys[:, :n])
+    pp = jnp.max(phi, 0) - jnp.min(phi, 0)
+    loads = jax.vmap(model.body_loads)(ts, ys)
+    f = jnp.mean(loads["force_B"][:-1], axis=0)  # (wing, axis)
+    tq = jnp.mean(jnp.sum(loads["torque_B"][:-1], axis=1), axis=0)
+    return {
+        "stroke_pp_left": pp[0],
+        "stroke_pp_right": pp[1],
+        "amplitude_difference": pp[1] - pp[0],
+        "delta1_amplitude": 0.5 * (jnp.max(ys[:, 0]) - jnp.min(ys[:, 0])),
+        "mean_lift_left": f[0, 2],
+        "mean_lift_right": f[1, 2],
+        "mean_yaw_torque": tq[YAW],
+        "mean_pitch_torque": tq[1],
+    }
+
+
+def _sweep_solver(resolved: ResolvedHybridActuator) -> dict:
+    s = resolved.design.solver
+    return {
+        "transient_periods": s.transient_periods,
+        "n_samples": s.samples_per_period,
+        "rtol": s.rtol,
+        "atol": s.rtol * 1e-6,
+    }
+
+
+def _sweep_point():
+    from wingbeat.analysis.sweep import PointProtocol
+
+    return PointProtocol(
+        build=_sweep_model,
+        y_guess=lambda model: jnp.zeros(2),
+        metrics=_sweep_metrics,
+        units={
+            "stroke_pp_left": "rad",
+            "stroke_pp_right": "rad",
+            "amplitude_difference": "rad",
+            "delta1_amplitude": "m",
+            "mean_lift_left": "N",
+            "mean_lift_right": "N",
+            "mean_yaw_torque": "N m",
+            "mean_pitch_torque": "N m",
+            "max_floquet_multiplier": "1",
+        },
+        solver=_sweep_solver,
+    )
+
+
+SWEEP_POINT = _sweep_point()
+"""How ``wingbeat sweep`` evaluates a hybrid-actuator design: the correlated-rotation
+model at ``drive.frequency`` and the listed δ2 of largest magnitude (sweep ``drive.delta2``
+to vary it)."""

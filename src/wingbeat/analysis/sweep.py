@@ -1,0 +1,543 @@
+"""Parameter sweeps over design-file keys: grids and Monte Carlo, batched, chunked, resumable.
+
+A sweep takes a design (the parsed TOML table), a :class:`SweepSpec` — grid axes
+``KEY=START:STOP:N`` or random samples ``KEY=normal(MEAN, STD)`` /
+``KEY=uniform(LOW, HIGH)`` with a seed — and evaluates every point:
+
+1. the point's values are written into a copy of the design table at their dotted
+   keys (as unit strings, exactly as a user would write them) and the copy is
+   validated like any design file, so units and ranges are checked per point;
+2. the design kind's *point protocol* (:func:`point_protocol`) builds the numerical
+   model, and the points of a chunk are solved together by
+   :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
+   ``vmap``-batched solve);
+3. the protocol's metrics (jittable, SI) are evaluated on each steady period.
+
+A point that fails — invalid at that value (e.g. a linkage that cannot assemble) or
+numerically (no convergence) — gets NaN metrics and its reason in ``reason``; the
+sweep goes on. Results are an :class:`xarray.Dataset` whose dimensions are the swept
+keys (or ``sample``), with the metrics as variables and the design, the spec and the
+versions as attributes.
+
+:func:`run_sweep` writes each finished chunk to ``OUT.nc.parts/`` (atomically), so an
+interrupted sweep rerun with the same arguments continues where it stopped — no point
+lost or repeated — and assembles ``OUT.nc`` at the end. Chunks can be evaluated in
+this process or on a Dask cluster (``client``); the result is the same.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from wingbeat.errors import AssemblyError, DesignError, WingbeatError
+from wingbeat.units import convert, split_quantity, to_si
+
+__all__ = [
+    "GridAxis",
+    "PointProtocol",
+    "SampleParameter",
+    "SweepSpec",
+    "evaluate_chunk",
+    "parse_grid",
+    "parse_sample",
+    "point_protocol",
+    "run_sweep",
+]
+
+DEFAULT_CHUNK = 32
+
+
+# ----------------------------------------------------------------------------------------
+# specification
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GridAxis:
+    """One grid dimension: ``n`` evenly spaced values of ``key`` from ``start`` to ``stop``.
+
+    ``unit`` is the unit of ``start`` (values are written into the design in it; "" for
+    a bare number).
+    """
+
+    key: str
+    start: float
+    stop: float
+    n: int
+    unit: str
+
+    @property
+    def values(self) -> np.ndarray:
+        """Values in ``unit``."""
+        return np.linspace(self.start, self.stop, self.n)
+
+
+@dataclass(frozen=True)
+class SampleParameter:
+    """A randomly sampled key: ``dist`` "normal" (a = mean, b = std) or "uniform" (a, b = bounds)."""
+
+    key: str
+    dist: str
+    a: float
+    b: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to vary: grid ``axes`` or random ``samples`` (``n_samples`` draws, ``seed``)."""
+
+    axes: tuple[GridAxis, ...] = ()
+    samples: tuple[SampleParameter, ...] = ()
+    n_samples: int = 0
+    seed: int = 0
+    metrics: tuple[str, ...] = ()
+    chunk: int = DEFAULT_CHUNK
+
+    def __post_init__(self):
+        if bool(self.axes) == bool(self.samples):
+            raise DesignError(
+                "--vary/--sample", None, "give grid axes (--vary) or samples (--sample), "
+                "not both and not neither",
+            )  # fmt: skip
+        if self.samples and self.n_samples < 1:
+            raise DesignError("--samples", self.n_samples, "must be at least 1")
+        keys = [a.key for a in self.axes] + [s.key for s in self.samples]
+        if len(set(keys)) != len(keys):
+            raise DesignError("--vary/--sample", keys, "a key is given twice")
+        if self.chunk < 1:
+            raise DesignError("--chunk", self.chunk, "must be at least 1")
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The varied keys, in order."""
+        return tuple(a.key for a in self.axes) + tuple(s.key for s in self.samples)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Result shape: grid axis lengths, or ``(n_samples,)``."""
+        return tuple(a.n for a in self.axes) if self.axes else (self.n_samples,)
+
+    @property
+    def n_points(self) -> int:
+        """Number of points."""
+        return int(np.prod(self.shape))
+
+    def point_values(self) -> np.ndarray:
+        """Every point's values, shape (n_points, n_keys), in each key's unit."""
+        if self.axes:
+            grids = np.meshgrid(*[a.values for a in self.axes], indexing="ij")
+            return np.stack([g.ravel() for g in grids], axis=-1)
+        rng = np.random.default_rng(self.seed)
+        cols = []
+        for s in self.samples:
+            if s.dist == "normal":
+                cols.append(rng.normal(s.a, s.b, self.n_samples))
+            else:
+                cols.append(rng.uniform(s.a, s.b, self.n_samples))
+        return np.stack(cols, axis=-1)
+
+    def units(self) -> tuple[str, ...]:
+        """Unit of each key's values."""
+        return tuple(a.unit for a in self.axes) + tuple(s.unit for s in self.samples)
+
+    def fingerprint(self, design: dict) -> str:
+        """Hash of the spec and the design: partial results are reused only if equal."""
+        blob = json.dumps({"spec": asdict(self), "design": design}, sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+_KEY = re.compile(r"^[A-Za-z_][\w-]*(\.[\w-]+)*$")
+
+
+def _key(text: str, what: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise DesignError(what, text, "expected KEY=VALUE", f"e.g. {_EXAMPLES[what]}")
+    key, rest = (p.strip() for p in text.split("=", 1))
+    if not _KEY.match(key):
+        raise DesignError(
+            what, text, f"{key!r} is not a dotted design-file key", "e.g. drive.frequency"
+        )
+    return key, rest
+
+
+_EXAMPLES = {
+    "--vary": '"drive.frequency=20 Hz:40 Hz:21"',
+    "--sample": '"wing.mass=normal(0.6 mg, 0.03 mg)"',
+}
+
+
+def parse_grid(text: str) -> GridAxis:
+    """``"drive.frequency=20 Hz:40 Hz:21"`` -> :class:`GridAxis` (DesignError if malformed)."""
+    key, rest = _key(text, "--vary")
+    parts = rest.split(":")
+    if len(parts) != 3:
+        raise DesignError(
+            "--vary", text, "expected KEY=START:STOP:N", f"e.g. {_EXAMPLES['--vary']}"
+        )
+    start, unit = split_quantity(parts[0], key)
+    stop_v, stop_u = split_quantity(parts[1], key)
+    stop = convert(stop_v, stop_u, unit, key)
+    try:
+        n = int(parts[2])
+    except ValueError:
+        n = -1
+    if n < 1 or str(n) != parts[2].strip():
+        raise DesignError("--vary", text, f"N = {parts[2].strip()!r} is not a whole number >= 1")
+    if n > 1 and start == stop:
+        raise DesignError("--vary", text, "START equals STOP with N > 1")
+    return GridAxis(key, start, stop, n, unit)
+
+
+def parse_sample(text: str) -> SampleParameter:
+    """``"wing.mass=normal(0.6 mg, 0.03 mg)"`` or ``uniform(LOW, HIGH)`` -> :class:`SampleParameter`."""
+    key, rest = _key(text, "--sample")
+    m = re.fullmatch(r"(normal|uniform)\((.+),(.+)\)", rest.strip())
+    if not m:
+        raise DesignError(
+            "--sample", text, "expected normal(MEAN, STD) or uniform(LOW, HIGH)",
+            f"e.g. {_EXAMPLES['--sample']}",
+        )  # fmt: skip
+    dist = m.group(1)
+    a, unit = split_quantity(m.group(2), key)
+    bv, bu = split_quantity(m.group(3), key)
+    b = convert(bv, bu, unit, key)
+    if dist == "normal" and not b > 0:
+        raise DesignError("--sample", text, "the standard deviation must be > 0")
+    if dist == "uniform" and not b > a:
+        raise DesignError("--sample", text, "uniform(LOW, HIGH) needs HIGH > LOW")
+    return SampleParameter(key, dist, a, b, unit)
+
+
+# ----------------------------------------------------------------------------------------
+# points
+# ----------------------------------------------------------------------------------------
+def _format(value: float, unit: str):
+    return f"{float(value)!r} {unit}" if unit else float(value)
+
+
+def apply_values(design: dict, keys, values, units) -> dict:
+    """A copy of the design table with ``values`` written at the dotted ``keys``.
+
+    A key naming a list (e.g. ``drive.delta2``) is replaced by the one-element list.
+    """
+    data = copy.deepcopy(design)
+    for key, v, u in zip(keys, values, units, strict=True):
+        parts = key.split(".")
+        cur = data
+        for i, p in enumerate(parts[:-1]):
+            nxt = cur.get(p) if isinstance(cur, dict) else None
+            if nxt is None:
+                nxt = cur.setdefault(p, {}) if isinstance(cur, dict) else None
+            if not isinstance(nxt, dict):
+                raise DesignError(
+                    ".".join(parts[: i + 1]), nxt, "is not a table; cannot set " + key
+                )
+            cur = nxt
+        old = cur.get(parts[-1])
+        cur[parts[-1]] = [_format(v, u)] if isinstance(old, list) else _format(v, u)
+    return data
+
+
+@dataclass(frozen=True)
+class PointProtocol:
+    """How one design kind is evaluated at a sweep point.
+
+    Attributes
+    ----------
+    build : callable resolved -> model (periodically forced, with ``period``)
+    y_guess : callable model -> initial state
+    metrics : callable (model, ts, ys) -> dict name -> scalar (jittable, SI)
+    units : dict name -> unit string
+    solver : callable resolved -> dict of periodic_steady_state_batch keyword arguments
+    """
+
+    build: Callable
+    y_guess: Callable
+    metrics: Callable
+    units: dict
+    solver: Callable = field(default=lambda resolved: {})
+
+
+def point_protocol(kind: str) -> PointProtocol:
+    """The :class:`PointProtocol` of a design kind (DesignError if it cannot be swept yet)."""
+    if kind == "hybrid-actuator":
+        from wingbeat.reports.hybrid_actuator import SWEEP_POINT
+
+        return SWEEP_POINT
+    if kind == "drag-parity":
+        from wingbeat.reports.drag_parity import SWEEP_POINT
+
+        return SWEEP_POINT
+    raise DesignError(
+        "meta.kind", kind, "sweeps are not available for this design kind yet",
+        "hybrid-actuator or drag-parity",
+    )  # fmt: skip
+
+
+def evaluate_chunk(design: dict, spec: SweepSpec, start: int, stop: int) -> dict:
+    """Evaluate points ``start … stop−1`` of a sweep (in this process; also a Dask task).
+
+    Returns a dict of arrays: one (n,) float array per metric, ``success`` (n,) bool and
+    ``reason`` (n,) str.
+    """
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import periodic_steady_state_batch, stack_models
+    from wingbeat.design.load import validate
+
+    values = spec.point_values()[start:stop]
+    n = len(values)
+    proto = point_protocol(design["meta"]["kind"])
+    names = list(spec.metrics or proto.units)
+    out = {k: np.full(n, np.nan) for k in names}
+    out["success"] = np.zeros(n, bool)
+    out["reason"] = np.array([""] * n, dtype=object)
+    models, idx, solver = [], [], None
+    for i, v in enumerate(values):
+        try:
+            resolved = validate(apply_values(design, spec.keys, v, spec.units()), "<sweep point>")
+            models.append(proto.build(resolved))
+            solver = solver or proto.solver(resolved)
+            idx.append(i)
+        except WingbeatError as err:
+            out["reason"][i] = f"invalid design: {err}"
+    if models:
+        # pad to the chunk size so every chunk shares one compilation
+        pad = models + [models[0]] * max(spec.chunk - len(models), 0)
+        sols = periodic_steady_state_batch(pad, proto.y_guess(models[0]), **solver)
+        dyn, static = stack_models(pad)
+        ts = jnp.stack([jnp.asarray(s.time) for s in sols])
+        ys = jnp.stack([jnp.asarray(s.state) for s in sols])
+        m = _metrics(proto.metrics, dyn, static, ts, ys)
+        for j, i in enumerate(idx):
+            s = sols[j]
+            if not s.success:
+                out["reason"][i] = s.message
+                continue
+            vals = {k: float(np.asarray(m[k])[j]) for k in names if k in m}
+            vals["max_floquet_multiplier"] = s.max_multiplier
+            if not all(math.isfinite(vals[k]) for k in names):
+                out["reason"][i] = "non-finite metric"
+                continue
+            for k in names:
+                out[k][i] = vals[k]
+            out["success"][i] = True
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def _batched_metrics():
+    """The compiled, vmapped metrics evaluator (built on first use: no JAX at import)."""
+    import equinox as eqx
+    import jax
+
+    @eqx.filter_jit
+    def batched(fn, dyn, static, ts, ys):
+        return jax.vmap(lambda d, t, y: fn(eqx.combine(d, static), t, y))(dyn, ts, ys)
+
+    return batched
+
+
+def _metrics(fn, dyn, static, ts, ys):
+    return _batched_metrics()(fn, dyn, static, ts, ys)
+
+
+# ----------------------------------------------------------------------------------------
+# running and storing
+# ----------------------------------------------------------------------------------------
+def _check_metrics(spec: SweepSpec, proto: PointProtocol) -> None:
+    unknown = [m for m in spec.metrics if m not in proto.units]
+    if unknown:
+        raise DesignError(
+            "--metric", unknown[0], "unknown metric", "one of " + ", ".join(proto.units)
+        )
+
+
+def check_sweep(design: dict, spec: SweepSpec) -> None:
+    """Validate the spec against the design before anything runs (raises DesignError).
+
+    The first and last points must be valid designs: a wrong key or unit fails here,
+    with the key named, and nothing is computed or written.
+    """
+    from wingbeat.design.load import validate
+
+    meta = design.get("meta")
+    proto = point_protocol(meta.get("kind") if isinstance(meta, dict) else None)
+    _check_metrics(spec, proto)
+    if spec.axes:  # both grid corners: a wrong key, unit or range fails here
+        probes = spec.point_values()[[0, -1]]
+    else:  # the distributions' centres (a tail draw may be invalid: that point fails)
+        probes = [[s.a if s.dist == "normal" else 0.5 * (s.a + s.b) for s in spec.samples]]
+    for v in probes:
+        try:
+            validate(apply_values(design, spec.keys, v, spec.units()), "<sweep>")
+        except AssemblyError:
+            pass  # impossible geometry at some points is a result (NaN + reason), not bad input
+
+
+def _chunks(spec: SweepSpec) -> list[tuple[int, int]]:
+    n = spec.n_points
+    return [(a, min(a + spec.chunk, n)) for a in range(0, n, spec.chunk)]
+
+
+def run_sweep(
+    design: dict,
+    spec: SweepSpec,
+    out: str | Path,
+    source: str = "<design>",
+    client=None,
+    progress: Callable | None = None,
+    stop_after: int | None = None,
+) -> xr.Dataset | None:
+    """Run (or resume) a sweep and write ``out`` (netCDF).
+
+    Parameters
+    ----------
+    design : dict
+        The parsed design table (TOML).
+    spec : SweepSpec
+    out : path
+        Result file. Finished chunks are kept in ``out + ".parts/"`` until the sweep is
+        complete; rerunning the same sweep continues from them.
+    source : str
+        Where the design came from (stored as an attribute).
+    client : dask.distributed.Client, optional
+        Evaluate chunks on this cluster instead of in this process.
+    progress : callable(done_points, total_points), optional
+    stop_after : int, optional
+        Stop after this many new chunks (returns None): for tests of resumption.
+
+    Returns
+    -------
+    xarray.Dataset or None (stopped early)
+    """
+    check_sweep(design, spec)
+    out = Path(out)
+    parts = Path(str(out) + ".parts")
+    fp = spec.fingerprint(design)
+    if parts.exists():
+        meta = parts / "sweep.json"
+        old = json.loads(meta.read_text()).get("fingerprint") if meta.is_file() else None
+        if old != fp:
+            raise DesignError(
+                "--out", str(out), f"{parts} holds partial results of a different sweep",
+                "remove that folder or choose another --out",
+            )  # fmt: skip
+    else:
+        parts.mkdir(parents=True)
+        (parts / "sweep.json").write_text(json.dumps({"fingerprint": fp}))
+    chunks = _chunks(spec)
+    todo = [c for c in chunks if not (parts / _part_name(c)).is_file()]
+    done_pts = spec.n_points - sum(b - a for a, b in todo)
+    say = progress or (lambda done, total: None)
+    say(done_pts, spec.n_points)
+    new = 0
+
+    def store(c, res):
+        tmp = parts / (_part_name(c) + ".tmp")
+        arrays = {k: np.asarray(v, dtype=str if k == "reason" else None) for k, v in res.items()}
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, parts / _part_name(c))  # atomic: a chunk is either there or not
+
+    if client is None:
+        for c in todo:
+            if stop_after is not None and new >= stop_after:
+                return None
+            store(c, evaluate_chunk(design, spec, *c))
+            new += 1
+            done_pts += c[1] - c[0]
+            say(done_pts, spec.n_points)
+    else:
+        from distributed import as_completed
+
+        futures = {client.submit(evaluate_chunk, design, spec, *c, pure=False): c for c in todo}
+        for fut in as_completed(futures):
+            c = futures[fut]
+            store(c, fut.result())
+            new += 1
+            done_pts += c[1] - c[0]
+            say(done_pts, spec.n_points)
+            if stop_after is not None and new >= stop_after:
+                for f in futures:
+                    f.cancel()
+                return None
+    ds = _assemble(design, spec, parts, chunks, source)
+    tmp = out.with_name(out.name + ".tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    os.replace(tmp, out)
+    shutil.rmtree(parts, ignore_errors=True)
+    return ds
+
+
+def _part_name(c) -> str:
+    return f"chunk_{c[0]:09d}_{c[1]:09d}.npz"
+
+
+def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Dataset:
+    import importlib.metadata as md
+
+    proto = point_protocol(design["meta"]["kind"])
+    names = list(spec.metrics or proto.units)
+    cols = {k: [] for k in [*names, "success", "reason"]}
+    for c in chunks:
+        with np.load(parts / _part_name(c), allow_pickle=False) as z:
+            for k in cols:
+                cols[k].append(z[k])
+    flat = {k: np.concatenate(v) for k, v in cols.items()}
+    shape = spec.shape
+    vals = spec.point_values()
+    if spec.axes:
+        dims = spec.keys
+        coords = {}
+        for a in spec.axes:
+            si, u = zip(*(to_si(v, a.unit) for v in a.values), strict=True)
+            coords[a.key] = (
+                a.key,
+                np.array(si),
+                {
+                    "units": u[0],
+                    "design_unit": a.unit,
+                    "design_values": [float(v) for v in a.values],
+                },
+            )
+    else:
+        dims = ("sample",)
+        coords = {"sample": ("sample", np.arange(spec.n_samples))}
+    data_vars = {}
+    for k in names:
+        data_vars[k] = (dims, flat[k].reshape(shape), {"units": proto.units[k]})
+    data_vars["success"] = (dims, flat["success"].astype(np.int8).reshape(shape))
+    data_vars["reason"] = (dims, flat["reason"].astype(str).reshape(shape))
+    if spec.samples:
+        for j, s in enumerate(spec.samples):
+            si, u = zip(*(to_si(v, s.unit) for v in vals[:, j]), strict=True)
+            data_vars[s.key] = (
+                ("sample",),
+                np.array(si),
+                {"units": u[0], "distribution": f"{s.dist}({s.a!r}, {s.b!r}) {s.unit}"},
+            )
+    versions = {p: md.version(p) for p in ("wingbeat", "jax", "diffrax", "optimistix", "equinox")}
+    attrs = {
+        "design_kind": design["meta"]["kind"],
+        "design_source": source,
+        "design_toml_json": json.dumps(design, default=str),
+        "sweep_spec_json": json.dumps(asdict(spec), default=str),
+        "versions_json": json.dumps(versions),
+        "failed_points": int((~flat["success"].astype(bool)).sum()),
+    }
+    if spec.samples:
+        attrs["seed"] = spec.seed
+    return xr.Dataset(data_vars, coords=coords, attrs=attrs)

@@ -1,0 +1,131 @@
+"""``wingbeat sweep --scheduler``: a real Dask scheduler and two worker processes on
+127.0.0.1 run a sweep whose result equals the in-process run exactly; bad sweep input
+exits 2 with one line and writes nothing; ``wingbeat plot`` draws the result."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+VARY = ["--vary", "drive.frequency=25 Hz:35 Hz:2", "--vary", "drive.delta2=-75 um:75 um:2"]
+WINGBEAT = [sys.executable, "-m", "wingbeat.cli.main"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--no-dashboard",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+    ]
+    try:
+        for _ in range(2):
+            procs.append(
+                subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-m",
+                        "distributed.cli.dask_worker",
+                        address,
+                        "--nworkers",
+                        "1",
+                        "--nthreads",
+                        "1",
+                        "--no-dashboard",
+                    ],
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )  # fmt: skip
+            )
+        from distributed import Client
+
+        deadline = time.time() + 120
+        while True:
+            try:
+                with Client(address, timeout=10) as c:
+                    c.wait_for_workers(2, timeout=100)
+                break
+            except OSError:
+                if time.time() > deadline:
+                    raise
+                time.sleep(1)
+        yield address
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def _sweep(*args, cwd):
+    return subprocess.run([*WINGBEAT, "sweep", "hybrid-actuator", *VARY, "--chunk", "2", *args],
+                          capture_output=True, text=True, timeout=1200, cwd=cwd)  # fmt: skip
+
+
+def test_scheduler_sweep_equals_in_process(scheduler, tmp_path):
+    dist = _sweep("--scheduler", scheduler, "--out", str(tmp_path / "dist.nc"), cwd=tmp_path)
+    assert dist.returncode == 0, dist.stderr[-2000:]
+    local = _sweep("--out", str(tmp_path / "local.nc"), cwd=tmp_path)
+    assert local.returncode == 0, local.stderr[-2000:]
+    a = xr.load_dataset(tmp_path / "dist.nc", engine="h5netcdf")
+    b = xr.load_dataset(tmp_path / "local.nc", engine="h5netcdf")
+    assert int(a["success"].sum()) == 4
+    for v in ("stroke_pp_left", "stroke_pp_right", "mean_yaw_torque", "amplitude_difference"):
+        np.testing.assert_array_equal(a[v].values, b[v].values)
+    plot = subprocess.run([*WINGBEAT, "plot", str(tmp_path / "dist.nc"), "--metric",
+                           "amplitude_difference"], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert plot.returncode == 0, plot.stderr
+    assert (tmp_path / "dist_amplitude_difference.png").is_file()
+
+
+@pytest.mark.parametrize(
+    "args, key",
+    [
+        (["--vary", "drive.frequncy=20 Hz:40 Hz:3"], "drive.frequncy"),
+        (["--vary", "drive.frequency=20 mm:40 mm:3"], "drive.frequency"),
+        (["--vary", "drive.frequency=20 Hz:40 Hz"], "--vary"),
+        (["--vary", "drive.frequency=20 Hz:40 Hz:3", "--metric", "lift"], "--metric"),
+        (["--sample", "wing.mass=normal(0.6 mg, 0.1 mg)"], "--samples"),
+        (["--vary", "drive.frequency=20 Hz:40 Hz:3", "--workers", "0"], "--workers"),
+    ],
+)
+def test_bad_sweep_input_exits_2_and_writes_nothing(tmp_path, args, key):
+    out = tmp_path / "bad.nc"
+    p = subprocess.run([*WINGBEAT, "sweep", "hybrid-actuator", *args, "--out", str(out)],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and "Traceback" not in p.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plot_rejects_a_non_sweep_file(tmp_path):
+    f = tmp_path / "x.nc"
+    f.write_text("not netcdf")
+    p = subprocess.run([*WINGBEAT, "plot", str(f)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and "not a netCDF file" in p.stderr

@@ -1,0 +1,173 @@
+"""The sweep engine: spec parsing, per-point results equal single solves, resumption,
+failure marking, Monte Carlo determinism (in-process; Dask in tests/cli/test_sweep_dask.py).
+
+One small hybrid-actuator sweep (chunk 2) is compiled once and reused by every test.
+"""
+
+from __future__ import annotations
+
+import tomllib
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import xarray as xr
+
+from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state
+from wingbeat.analysis.sweep import SweepSpec, apply_values, parse_grid, parse_sample, run_sweep
+from wingbeat.cases import CASES
+from wingbeat.design.hybrid_actuator import build_correlated_system
+from wingbeat.design.load import validate
+from wingbeat.errors import DesignError
+
+DESIGN = tomllib.loads(CASES["hybrid-actuator"].design_path.read_text())
+CHUNK = 2
+
+
+def _spec(*vary, **kw):
+    return SweepSpec(axes=tuple(parse_grid(v) for v in vary), chunk=CHUNK, **kw)
+
+
+GRID = _spec("drive.frequency=25 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2")
+
+
+@pytest.fixture(scope="module")
+def grid_result(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "grid.nc"
+    return run_sweep(DESIGN, GRID, out), out
+
+
+# -- parsing ---------------------------------------------------------------------------
+def test_parse_grid_values_and_units():
+    a = parse_grid("drive.frequency=20 Hz:0.04 kHz:21")
+    assert a.key == "drive.frequency" and a.unit == "Hz" and a.n == 21
+    np.testing.assert_allclose(a.values, np.linspace(20, 40, 21))
+
+
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("drive.frequency", "KEY=VALUE"),
+        ("drive.frequency=20 Hz:40 Hz", "START:STOP:N"),
+        ("drive.frequency=20 Hz:40 mm:3", "units do not match"),
+        ("drive.frequency=20 Hz:40 Hz:0", "whole number"),
+        ("drive.frequency=20 Hz:40 Hz:2.5", "whole number"),
+        ("drive.frequency=20 Hz:20 Hz:3", "START equals STOP"),
+        ("drive.frequency=twenty:40 Hz:3", "cannot parse"),
+    ],
+)
+def test_parse_grid_rejects(text, problem):
+    with pytest.raises(DesignError, match=problem):
+        parse_grid(text)
+
+
+def test_parse_sample():
+    s = parse_sample("wing.mass=normal(0.6 mg, 30 ug)")
+    assert (s.dist, s.unit) == ("normal", "mg") and s.b == pytest.approx(0.03)
+    with pytest.raises(DesignError, match="HIGH > LOW"):
+        parse_sample("wing.mass=uniform(0.6 mg, 0.5 mg)")
+    with pytest.raises(DesignError, match="normal"):
+        parse_sample("wing.mass=gauss(0.6 mg, 1 mg)")
+
+
+def test_spec_needs_exactly_one_kind_of_variation():
+    with pytest.raises(DesignError):
+        SweepSpec()
+    with pytest.raises(DesignError, match="twice"):
+        _spec("drive.frequency=20 Hz:40 Hz:2", "drive.frequency=20 Hz:40 Hz:2")
+
+
+def test_apply_values_writes_units_and_replaces_lists():
+    data = apply_values(DESIGN, ("drive.frequency", "drive.delta2"), (31.0, 50.0), ("Hz", "um"))
+    assert data["drive"]["frequency"] == "31.0 Hz"
+    assert data["drive"]["delta2"] == ["50.0 um"]
+    assert DESIGN["drive"]["frequency"] == "30 Hz"  # the input is not modified
+    r = validate(data)
+    assert r.design.drive.frequency == pytest.approx(31.0)
+    assert r.design.drive.delta2 == [pytest.approx(50e-6)]
+
+
+# -- results -----------------------------------------------------------------------------
+def test_grid_points_equal_single_solves(grid_result):
+    ds, out = grid_result
+    assert ds.sizes == {"drive.frequency": 2, "drive.delta2": 2}
+    assert int(ds["success"].sum()) == 4 and ds.attrs["failed_points"] == 0
+    np.testing.assert_allclose(ds["drive.frequency"].values, [25.0, 35.0])  # SI: Hz
+    np.testing.assert_allclose(ds["drive.delta2"].values, [-75e-6, 75e-6])  # SI: m
+    resolved = validate(DESIGN)
+    for i, f in enumerate((25.0, 35.0)):
+        for j, d2 in enumerate((-75e-6, 75e-6)):
+            m = arrays_as_leaves(build_correlated_system(resolved, f, d2))
+            sol = periodic_steady_state(m, jnp.zeros(2), transient_periods=10, rtol=1e-8,
+                                        atol=1e-14)  # fmt: skip
+            phi = np.asarray([m.stroke(y[:1]) for y in sol.state])
+            pp = np.ptp(phi, axis=0)
+            # same orbit from an independent path (unbatched, other Newton scale): 1e-6 rad
+            assert ds["stroke_pp_left"].values[i, j] == pytest.approx(pp[0], abs=1e-6)
+            assert ds["stroke_pp_right"].values[i, j] == pytest.approx(pp[1], abs=1e-6)
+    # mirror symmetry: δ2 -> −δ2 swaps the wings, the yaw torque flips
+    np.testing.assert_allclose(ds["stroke_pp_left"][:, 0], ds["stroke_pp_right"][:, 1], atol=1e-9)
+    np.testing.assert_allclose(ds["mean_yaw_torque"][:, 0], -ds["mean_yaw_torque"][:, 1],
+                               rtol=1e-6)  # fmt: skip
+    reread = xr.load_dataset(out, engine="h5netcdf")
+    assert reread["stroke_pp_left"].attrs["units"] == "rad"
+    assert "hybrid-actuator" in reread.attrs["design_toml_json"]
+    assert not (out.parent / (out.name + ".parts")).exists()
+
+
+def test_resume_after_interruption_loses_and_repeats_nothing(grid_result, tmp_path):
+    ds_full, _ = grid_result
+    out = tmp_path / "resumed.nc"
+    assert run_sweep(DESIGN, GRID, out, stop_after=1) is None  # "Ctrl-C" after one chunk
+    parts = tmp_path / "resumed.nc.parts"
+    assert len(list(parts.glob("chunk_*.npz"))) == 1 and not out.exists()
+    seen = []
+    ds = run_sweep(DESIGN, GRID, out, progress=lambda done, total: seen.append(done))
+    assert seen[0] == CHUNK  # started from the stored chunk
+    assert seen[-1] == GRID.n_points
+    for v in ("stroke_pp_left", "stroke_pp_right", "mean_yaw_torque"):
+        np.testing.assert_array_equal(ds[v].values, ds_full[v].values)
+
+
+def test_resume_refuses_a_different_sweep(tmp_path):
+    out = tmp_path / "x.nc"
+    run_sweep(DESIGN, GRID, out, stop_after=0)
+    other = _spec("drive.frequency=26 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2")
+    with pytest.raises(DesignError, match="different sweep"):
+        run_sweep(DESIGN, other, out)
+
+
+def test_failed_points_get_nan_and_a_reason(tmp_path):
+    # 600 µm of δ1 cannot assemble: those points fail with the reason; the others run
+    spec = _spec("kinematics.delta1_amplitude=300 um:600 um:2", "drive.delta2=-75 um:75 um:2")
+    ds = run_sweep(DESIGN, spec, tmp_path / "f.nc")
+    ok = ds["success"].values.astype(bool)
+    np.testing.assert_array_equal(ok, [[True, True], [False, False]])
+    assert np.all(np.isnan(ds["stroke_pp_left"].values[1]))
+    assert all("cannot assemble" in r for r in ds["reason"].values[1])
+    assert ds.attrs["failed_points"] == 2
+
+
+def test_numerical_failure_is_recorded(tmp_path):
+    # a drive force far beyond the linkage's reach: the motion runs into toggle (NaN)
+    spec = _spec("actuator.force_amplitude=17 mN:400 mN:2", "drive.delta2=75 um:75 um:1")
+    ds = run_sweep(DESIGN, spec, tmp_path / "n.nc")
+    assert ds["success"].values.tolist() == [[1], [0]]
+    assert "failed" in str(ds["reason"].values[1, 0]) or "converge" in str(
+        ds["reason"].values[1, 0]
+    )
+
+
+def test_monte_carlo_is_seeded(tmp_path):
+    spec = SweepSpec(samples=(parse_sample("wing.mass=normal(0.6 mg, 0.05 mg)"),), n_samples=2,
+                     seed=7, chunk=CHUNK, metrics=("stroke_pp_left",))  # fmt: skip
+    ds = run_sweep(DESIGN, spec, tmp_path / "mc.nc")
+    draws = np.random.default_rng(7).normal(0.6, 0.05, 2) * 1e-6  # mg -> kg
+    np.testing.assert_allclose(ds["wing.mass"].values, draws, rtol=1e-12)
+    assert list(ds.data_vars) == ["stroke_pp_left", "success", "reason", "wing.mass"]
+    assert int(ds["success"].sum()) == 2
+    # the same seed gives the same draws and results; another seed other draws
+    again = run_sweep(DESIGN, spec, tmp_path / "mc2.nc")
+    np.testing.assert_array_equal(again["stroke_pp_left"].values, ds["stroke_pp_left"].values)
+    other = SweepSpec(samples=spec.samples, n_samples=2, seed=8, chunk=CHUNK, metrics=spec.metrics)
+    assert not np.allclose(other.point_values(), spec.point_values())
