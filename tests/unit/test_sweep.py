@@ -171,3 +171,21 @@ def test_monte_carlo_is_seeded(tmp_path):
     np.testing.assert_array_equal(again["stroke_pp_left"].values, ds["stroke_pp_left"].values)
     other = SweepSpec(samples=spec.samples, n_samples=2, seed=8, chunk=CHUNK, metrics=spec.metrics)
     assert not np.allclose(other.point_values(), spec.point_values())
+
+
+def test_drag_parity_monte_carlo_point(tmp_path):
+    """The drag-parity sweep point runs (loosened solver so the test is quick) and a
+    symmetric wing pair gives no yaw: with the right wing made equal to the left one, the
+    strokes are equal and the mean yaw torque vanishes to round-off."""
+    design = tomllib.loads(CASES["drag-parity"].design_path.read_text())
+    design["solver"] = {"transient_periods": 5, "samples_per_period": 101, "rtol": 1e-6}
+    design["wings"]["right_uncut"] = dict(design["wings"]["left_uncut"])
+    spec = SweepSpec(samples=(parse_sample("drive.frequency=uniform(105 Hz, 115 Hz)"),),
+                     n_samples=2, seed=1, chunk=CHUNK)  # fmt: skip
+    ds = run_sweep(design, spec, tmp_path / "dp.nc")
+    assert int(ds["success"].sum()) == 2, ds["reason"].values
+    np.testing.assert_allclose(ds["stroke_pp_left"], ds["stroke_pp_right"], rtol=1e-6)
+    # scale: lift × a 10 mm arm (the wing's centre of lift is about that far out)
+    arm_torque = ds["mean_lift_left"].values * 1e-2
+    assert np.all(arm_torque > 0)
+    assert np.all(np.abs(ds["mean_yaw_torque"].values) < 1e-6 * arm_torque)

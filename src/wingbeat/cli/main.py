@@ -8,6 +8,7 @@ nothing is written.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -284,8 +285,25 @@ def _print_summary(summary: dict, rows, out_dir: Path, n_files: int) -> None:
     _out.print(f"{n_files} files written to {out_dir}/")
 
 
+def _enable_compilation_cache() -> None:
+    """Turn on JAX's persistent compilation cache for command-line runs.
+
+    Compiled solvers are stored in ``$WINGBEAT_CACHE_DIR`` (default
+    ``~/.cache/wingbeat/jax``; set it to an empty string to disable), so a second run of
+    the same case skips XLA compilation. Library use (``import wingbeat``) is unaffected.
+    """
+    path = os.environ.get("WINGBEAT_CACHE_DIR", str(Path.home() / ".cache" / "wingbeat" / "jax"))
+    if not path:
+        return
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+
+
 def main() -> None:
     """Console-script entry point."""
+    _enable_compilation_cache()
     app()
 
 

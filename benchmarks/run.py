@@ -1,0 +1,235 @@
+"""wingbeat benchmarks (not part of the test suite).
+
+    python benchmarks/run.py [--quick] [--json]
+
+Each benchmark times wingbeat against a plain scipy ``solve_ivp`` (RK45) + numpy
+baseline of the same equations at the same tolerance, in the same run, and prints the
+ratio. Compilation is timed separately (``compile_s``). Implemented so far:
+
+- ``hybrid_sweep``: the hybrid-actuator case's 1-DOF correlated-rotation model, a
+  21 × 31 frequency × δ2 grid (20–40 Hz × ±75 µm) to periodic steady state.
+  wingbeat: :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (transient
+  + Newton shooting + Floquet multipliers, ``vmap``-batched). Baseline: integrate each
+  point with ``solve_ivp`` from rest, period by period, until the state at the start of
+  a period changes by less than the tolerance (relative) from one period to the next.
+  The baseline's RHS is eq. (1) with its δ1-derivatives by central differences, i.e. the
+  paper's equation of motion written out in numpy. ``--quick`` times the baseline on
+  every 10th point and scales to the grid.
+
+See benchmarks/README.md for recorded figures and what is not implemented yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+# ----------------------------------------------------------------------------------------
+# hybrid sweep
+# ----------------------------------------------------------------------------------------
+def _hybrid_baseline(resolved, f, d2, rtol, max_periods=400):
+    """Periods-to-convergence transient of one point with solve_ivp; returns (state, periods)."""
+    d = resolved.design
+    t = d.transmission
+    L1, L2, L3, L4 = t.L1, t.L2, t.L3, t.L4
+    from wingbeat.design.hybrid_actuator import stroke_inertia
+
+    inertia = stroke_inertia(d)
+    k = d.actuator.stiffness
+    F0 = d.actuator.force_amplitude
+    rho = d.aero.air_density
+    cr3 = d.wing.chord * d.wing.span**4 / 4
+    ref = resolved.reference_amplitude
+    mid, end = d.rotation.mid_stroke_angle_of_attack, d.rotation.end_stroke_angle_of_attack
+
+    def phi(d1):
+        out = []
+        for lx in (L3 + d2, L3 - d2):
+            ly = L1 + L2 - L4
+            c1 = L3**2 + (L2 - L4) ** 2 - L1**2 + lx**2
+            c2 = 2 * np.sqrt(L3**2 + (L2 - L4) ** 2)
+            h = ly - d1
+            out.append(np.arccos((h**2 + c1) / (c2 * np.sqrt(lx**2 + h**2)))
+                       + np.arctan2(lx, h) + np.arctan((L2 - L4) / L3) - np.pi / 2)  # fmt: skip
+        return np.array(out)
+
+    def rhs(tt, y):
+        x, v = y
+        e = 1e-8
+        p0, pp, pm = phi(x), phi(x + e), phi(x - e)
+        j = (pp - pm) / (2 * e)
+        hh = (pp - 2 * p0 + pm) / e**2
+        m = inertia * np.sum(j**2)
+        dm = 2 * inertia * np.sum(j * hh)
+        a = mid + (end - mid) * np.minimum((p0 / ref) ** 2, 1.0)
+        cd = 1.9 - 1.5 * np.cos(2 * a)
+        w = j * v
+        moment = -0.5 * rho * cd * w * np.abs(w) * cr3
+        force = F0 * np.sin(2 * np.pi * f * tt) - k * x + np.sum(moment * j)
+        return [v, (force - 0.5 * dm * v * v) / m]
+
+    T = 1.0 / f
+    y = np.zeros(2)
+    scale = None
+    for n in range(1, max_periods + 1):
+        sol = solve_ivp(rhs, (0.0, T), y, method="RK45", rtol=rtol, atol=rtol * 1e-6)
+        y_new = sol.y[:, -1]
+        scale = np.maximum(np.abs(y_new), 1e-3 * np.max(np.abs(y_new)) + 1e-30)
+        if np.max(np.abs(y_new - y) / scale) < rtol and n > 1:
+            return y_new, n
+        y = y_new
+    return y, max_periods
+
+
+def bench_hybrid_sweep(quick: bool) -> dict:
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import periodic_steady_state_batch
+    from wingbeat.cases import CASES
+    from wingbeat.design.hybrid_actuator import build_correlated_system
+    from wingbeat.design.load import load_design
+
+    resolved = load_design(CASES["hybrid-actuator"].design_path)
+    rtol = resolved.design.solver.rtol
+    freqs = np.linspace(20, 40, 21)
+    d2s = np.linspace(-75e-6, 75e-6, 31)
+    points = [(f, d2) for f in freqs for d2 in d2s]
+    models = [build_correlated_system(resolved, f, d2) for f, d2 in points]
+    kw = dict(transient_periods=resolved.design.solver.transient_periods, n_samples=201,
+              rtol=rtol, atol=rtol * 1e-6)  # fmt: skip
+    t0 = time.perf_counter()
+    periodic_steady_state_batch(models, jnp.zeros(2), **kw)  # compile + run
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sols = periodic_steady_state_batch(models, jnp.zeros(2), **kw)
+    ours = time.perf_counter() - t0
+    step = 10 if quick else 1
+    sub = points[::step]
+    t0 = time.perf_counter()
+    err = []
+    for (f, d2), i in zip(sub, range(0, len(points), step), strict=True):
+        y, _ = _hybrid_baseline(resolved, f, d2, rtol)
+        ref = sols[i].state[0]
+        err.append(np.max(np.abs(y - ref) / np.maximum(np.abs(ref), 1e-30)))
+    base = (time.perf_counter() - t0) * len(points) / len(sub)
+    return {
+        "ours_s": ours,
+        "baseline_s": base,
+        "ratio": base / ours,
+        "compile_s": first - ours,
+        "points": len(points),
+        "converged": int(sum(s.success for s in sols)),
+        "baseline_points_timed": len(sub),
+        "max_rel_state_difference": float(np.max(err)),
+        "target": "<= 10 s wall after compilation",
+    }
+
+
+# ----------------------------------------------------------------------------------------
+# drag-parity steady state
+# ----------------------------------------------------------------------------------------
+def _transient_to_steady(rhs, y0, period, rtol, max_periods=2000):
+    """solve_ivp (RK45) period by period until the period-start state changes < rtol."""
+    y = np.asarray(y0, dtype=float)
+    for n in range(1, max_periods + 1):
+        sol = solve_ivp(rhs, (0.0, period), y, method="RK45", rtol=rtol, atol=rtol * 1e-3)
+        y_new = sol.y[:, -1]
+        scale = np.maximum(np.abs(y_new), 1e-3 * np.max(np.abs(y_new)) + 1e-30)
+        if n > 1 and np.max(np.abs(y_new - y) / scale) < rtol:
+            return y_new, n
+        y = y_new
+    return y, max_periods
+
+
+def bench_drag_parity_steady(quick: bool) -> dict:
+    import jax
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import (
+        arrays_as_leaves,
+        periodic_steady_state,
+        periodic_steady_state_batch,
+    )
+    from wingbeat.cases import CASES
+    from wingbeat.design.drag_parity import build_flapping_system
+    from wingbeat.design.load import load_design
+
+    resolved = load_design(CASES["drag-parity"].design_path)
+    rtol = 1e-8
+    model = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    y0 = jnp.zeros(8)
+    kw = dict(transient_periods=resolved.design.solver.transient_periods, rtol=rtol,
+              atol=rtol * 1e-3)  # fmt: skip
+    t0 = time.perf_counter()
+    periodic_steady_state(model, y0, **kw)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sol = periodic_steady_state(model, y0, **kw)
+    ours = time.perf_counter() - t0
+    # batched: 4 copies of the model in one vmapped solve (per-point time)
+    batch = [model] * 4
+    periodic_steady_state_batch(batch, y0, n_samples=201, **kw)
+    t0 = time.perf_counter()
+    periodic_steady_state_batch(batch, y0, n_samples=201, **kw)
+    per_point_batched = (time.perf_counter() - t0) / len(batch)
+    # baseline: the same vector field (jitted, called from scipy with numpy arrays)
+    f = jax.jit(lambda t, y: model.vector_field(t, y))
+    f(0.0, y0).block_until_ready()
+
+    def rhs(t, y):
+        return np.asarray(f(t, y))
+
+    t0 = time.perf_counter()
+    y_base, periods = _transient_to_steady(rhs, np.zeros(8), float(model.period), rtol)
+    base = time.perf_counter() - t0
+    ref = sol.state[0]
+    return {
+        "ours_s": ours,
+        "baseline_s": base,
+        "ratio": base / ours,
+        "compile_s": first - ours,
+        "ours_batched_per_point_s": per_point_batched,
+        "baseline_periods": periods,
+        "max_rel_state_difference": float(
+            np.max(np.abs(y_base - ref) / np.maximum(np.abs(ref), 1e-3 * np.max(np.abs(ref))))
+        ),
+        "baseline_rhs": "the model's jitted vector field called by scipy (not hand-written numpy)",
+        "target": ">= 100x faster, <= 50 ms per steady state after compilation",
+    }
+
+
+BENCHMARKS = {
+    "hybrid_sweep": bench_hybrid_sweep,
+    "drag_parity_steady_state": bench_drag_parity_steady,
+}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="time the baselines on a subset")
+    ap.add_argument("--json", action="store_true", help="print results as JSON")
+    ap.add_argument("--only", choices=sorted(BENCHMARKS), action="append", help="run only these")
+    args = ap.parse_args(argv)
+    names = args.only or list(BENCHMARKS)
+    results = {name: BENCHMARKS[name](args.quick) for name in names}
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        print(
+            f"machine: {platform.machine()} {platform.processor()} python {sys.version.split()[0]}"
+        )
+        for name, r in results.items():
+            print(f"{name}: ours {r['ours_s']:.2f} s, baseline {r['baseline_s']:.2f} s, "
+                  f"ratio {r['ratio']:.1f}x, compile {r['compile_s']:.1f} s")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
