@@ -214,7 +214,9 @@ def test_cycle_energy_balance(orbit):
     assert e_in == pytest.approx(e_out, rel=1e-7)
     # the period is the same crank-angle integral of 1/θ̇
     assert simpson(1.0 / wd, x=o.crank_angle) == pytest.approx(o.period, rel=1e-9)
-    assert o.time[-1] == pytest.approx(o.period, rel=1e-12)
+    # the period comes from the time-domain shooting, the samples from a separate
+    # crank-angle integration: two integrations at 1e-9 that agree to ~1e-9
+    assert o.time[-1] == pytest.approx(o.period, rel=1e-8)
 
 
 def test_orbit_converged_stable_thirty_degrees(orbit):
@@ -326,11 +328,6 @@ def test_orbit_failure_is_reported_not_raised():
     assert np.all(np.isnan(o.theta_dot))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="floquet_multiplier from autodiff through the stiff crank-angle solve is "
-    "spurious at low voltage (reports |μ| ≈ 18 for an orbit whose multiplier is ~e^-19000)",
-)
 def test_slow_orbit_is_reported_stable():
     # At 0.01 V the cycle takes ~221 s while perturbations decay on D/(N_g²k²/R) ≈ 11 ms,
     # so μ = exp ∮ (∂Q/∂θ̇)/(D θ̇) dθ underflows to 0; every forward cycle of this model
@@ -339,3 +336,35 @@ def test_slow_orbit_is_reported_stable():
     assert o.converged
     assert floquet_closed_form(o.crank_angle, o.theta_dot) < 1e-100
     assert o.stable
+
+
+@pytest.mark.parametrize("voltage", [6.0, 24.0])
+def test_general_shooting_agrees_with_the_angle_domain_return_map(voltage):
+    # two independent formulations of the same cycle: wingbeat's general autonomous
+    # shooting in time (unknowns θ0, θ̇0, T; section θ = θ0; shift 2π) and Newton on the
+    # 1-D crank-angle return map θ̇(θ0) → θ̇(θ0 + 2π) whose derivative is μ
+    from wingbeat.analysis.crank_orbit import _solve_angle_map, _solve_general
+
+    m = _arrays(build_model(voltage=voltage))
+    w_g, t_g, _, _, mu_g, ok_g = _solve_general(m, 0.0, 1e-10, 1e-10, 3, 40)
+    w_a, t_a, _, _, mu_a, ok_a = _solve_angle_map(m, 0.0, 1e-10, 1e-10, 3, 40)
+    assert bool(ok_g) and bool(ok_a)
+    assert float(t_g) == pytest.approx(float(t_a), rel=1e-8)
+    assert float(w_g) == pytest.approx(float(w_a), rel=1e-7)
+    assert float(mu_g) == pytest.approx(float(mu_a), rel=1e-4, abs=1e-9)
+
+
+def test_liouville_multiplier_equals_the_monodromy_determinant():
+    # μ from Liouville's formula (what periodic_orbit reports) against the product of the
+    # eigenvalues of the 2 × 2 monodromy from forward-mode tangents (non-stiff: 24 V)
+    from wingbeat.analysis.crank_orbit import _liouville_multiplier, _solve_general
+    from wingbeat.analysis.periodic import periodic_orbit as general
+
+    m = _arrays(build_model(voltage=24.0))
+    w0, period, _, _, mu, ok = _solve_general(m, 0.0, 1e-10, 1e-10, 3, 40)
+    sol = general(m, jnp.stack([0.0, w0]), float(period), shift=[2 * np.pi, 0.0],
+                  phase_index=0, transient_periods=0, rtol=1e-10, atol=1e-10)  # fmt: skip
+    assert sol.success, sol.message
+    assert float(np.real(np.prod(sol.floquet_multipliers))) == pytest.approx(float(mu), rel=1e-5)
+    assert sol.max_multiplier == pytest.approx(float(mu), rel=1e-5)
+    assert float(_liouville_multiplier(m, w0, 0.0, 1e-10, 1e-10)) == pytest.approx(float(mu))

@@ -6,14 +6,17 @@ in the result instead of raising:
 - :func:`simulate` — time-domain integration from an initial state (diffrax,
   Tsit5, the paper's tolerance 1e-9 by default).
 - :func:`periodic_orbit` — the steady flapping cycle at constant voltage. The
-  system is autonomous with unknown period, and the crank advances 2π per
-  cycle, so the cycle is computed with the crank angle as the independent
-  variable (``dt/dθ = 1/θ̇``): the periodicity condition is the fixed point
-  ``θ̇(θ0 + 2π) = θ̇(θ0)`` of a one-dimensional map (which doubles as the
-  phase condition), solved by Newton's method (optimistix) with the derivative
-  from autodiff through the diffrax solve. The derivative of the map at the
-  fixed point is the non-trivial Floquet multiplier (the other is 1, along the
-  orbit). The period is ``t(θ0 + 2π)``.
+  system is autonomous with unknown period and the crank advances 2π per cycle.
+  A few crank turns of transient in the crank-angle domain (``dt/dθ = 1/θ̇``, the
+  return map ``θ̇(θ0) → θ̇(θ0 + 2π)``) give the warm start and the period guess;
+  the cycle itself is solved by wingbeat's general autonomous shooting,
+  :func:`wingbeat.analysis.periodic.periodic_orbit` (Newton on (θ0, θ̇0, T) with the
+  section θ = θ0 as phase condition and shift (2π, 0)). The non-trivial Floquet
+  multiplier is det M = exp ∮ ∂θ̈/∂θ̇ dt (Liouville), which stays accurate when the
+  cycle is much longer than the decay time. The cycle is sampled uniformly in crank
+  angle.
+- :func:`orbit_metrics` — the same steady state, traceable and ``vmap``-batchable
+  (the gear-ratio study).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 import optimistix as optx
 import xarray as xr
 
+from wingbeat.analysis.periodic import periodic_orbit_arrays
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.errors import WingbeatError
 
@@ -80,7 +84,7 @@ class PeriodicOrbit:
     period : float
         Flapping period [s] (one crank turn).
     residual : float
-        |θ̇(θ0+2π) − θ̇(θ0)| / θ̇(θ0) at the solution [-].
+        Largest periodicity residual at the solution, scaled by (2π, θ̇0) [-].
     iterations : int
         Newton iterations.
     floquet_multiplier : float
@@ -294,16 +298,71 @@ def _return_map(model, omega0, theta0, rtol, atol):
     return sol.ys[-1, 1], sol.ys[-1, 0], ok
 
 
-@eqx.filter_jit
-def _solve_orbit_arrays(model, theta0, rtol, atol, warm_turns, max_newton):
-    """Solve the periodic cycle; returns scalars only (vmappable over the model)."""
+def _warm_start(model, theta0, rtol, atol, warm_turns):
+    """θ̇ at θ0 after ``warm_turns`` crank turns from no-load speed, and that turn's time."""
     omega_guess = model.motor.no_load_speed(model.voltage) / model.gear_ratio
 
     def warm(_, w):
         w_next, _, _ = _return_map(model, w, theta0, rtol, atol)
         return jnp.where(jnp.isfinite(w_next) & (w_next > 0), w_next, w)
 
-    omega_start = jax.lax.fori_loop(0, warm_turns, warm, omega_guess)
+    omega = jax.lax.fori_loop(0, warm_turns, warm, omega_guess)
+    _, turn_time, _ = _return_map(model, omega, theta0, rtol, atol)
+    return omega, turn_time
+
+
+_SHIFT = (2 * np.pi, 0.0)
+
+
+def _general_orbit(model, theta0, rtol, atol, warm_turns, max_newton):
+    """Warm start (crank-angle domain) + general autonomous shooting; traceable.
+
+    Returns ``(omega0 [rad/s], period [s], residual, iterations, mu, ok)``.
+    """
+    omega_w, t_w = _warm_start(model, theta0, rtol, atol, warm_turns)
+    y_ref = jnp.stack([jnp.asarray(theta0, dtype=float), omega_w])
+    scale = jnp.stack([jnp.asarray(2 * np.pi), omega_w])
+    _, ys, _, period, res, ok, iters = periodic_orbit_arrays(
+        model, y_ref, t_w, scale, jnp.asarray(_SHIFT), 0, 2, rtol, atol, 100_000, max_newton
+    )
+    omega0 = ys[0, 1]
+    mu = _liouville_multiplier(model, omega0, theta0, rtol, atol)
+    ok = ok & jnp.isfinite(period) & (omega0 > 0)
+    return omega0, period, res, iters, mu, ok
+
+
+def _liouville_multiplier(model, omega0, theta0, rtol, atol):
+    """Non-trivial Floquet multiplier μ = det M = exp ∮ ∂θ̈/∂θ̇ dt (Liouville's formula).
+
+    With the trivial multiplier 1, μ is the determinant of the 2 × 2 monodromy matrix,
+    i.e. the exponential of the divergence of (θ̇, θ̈) integrated over the cycle (here in
+    crank angle, dt = dθ/θ̇). This stays accurate when perturbations decay far faster
+    than a cycle, where propagating tangents through the stiff solve does not (at
+    0.01 V the tangent route gives |μ| ≈ 2e4 for a true e^−19000).
+    """
+    dacc = jax.grad(lambda th, w: model.acceleration(th, w), argnums=1)
+
+    def field(theta, z, args):
+        w = z[1]
+        return jnp.stack([1.0 / w, model.acceleration(theta, w) / w, dacc(theta, w) / w])
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(field), diffrax.Tsit5(), theta0, theta0 + 2.0 * jnp.pi, None,
+        jnp.stack([jnp.zeros_like(omega0), omega0, jnp.zeros_like(omega0)]),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol), max_steps=100_000,
+        throw=False,
+    )  # fmt: skip
+    return jnp.exp(sol.ys[-1, 2])
+
+
+def _angle_map_orbit(model, theta0, rtol, atol, warm_turns, max_newton):
+    """Independent check: Newton on the 1-D crank-angle return map θ̇(θ0) → θ̇(θ0 + 2π).
+
+    The periodicity condition of the angle-domain map doubles as the phase condition;
+    its derivative at the fixed point is the non-trivial multiplier. Used by the tests
+    to cross-check :func:`_general_orbit`. Returns the same tuple.
+    """
+    omega_start, _ = _warm_start(model, theta0, rtol, atol, warm_turns)
 
     def residual(log_w, _):
         w = jnp.exp(log_w)
@@ -316,8 +375,12 @@ def _solve_orbit_arrays(model, theta0, rtol, atol, warm_turns, max_newton):
     w_next, period, ok_int = _return_map(model, omega, theta0, rtol, atol)
     mu = jax.grad(lambda w: _return_map(model, w, theta0, rtol, atol)[0])(omega)
     rel_res = jnp.abs(w_next - omega) / omega
-    newton_ok = sol.result == optx.RESULTS.successful
-    return omega, period, rel_res, sol.stats["num_steps"], mu, newton_ok, ok_int
+    ok = (sol.result == optx.RESULTS.successful) & ok_int & jnp.isfinite(period) & (omega > 0)
+    return omega, period, rel_res, sol.stats["num_steps"], mu, ok
+
+
+_solve_general = eqx.filter_jit(_general_orbit)
+_solve_angle_map = eqx.filter_jit(_angle_map_orbit)
 
 
 @eqx.filter_jit
@@ -345,7 +408,7 @@ def periodic_orbit(
     theta0 : float
         Crank angle of the Poincaré section [rad].
     rtol, atol : float
-        Integrator tolerances; Newton stops at 1000× ``rtol`` on the log-speed residual.
+        Integrator tolerances; Newton stops at 100× ``rtol`` on the scaled residual.
     warm_turns : int
         Crank turns of transient (fixed-point iteration) before Newton, from the
         motor's no-load speed.
@@ -363,20 +426,20 @@ def periodic_orbit(
     if early:
         # no forward-turning cycle can exist: fail at once instead of integrating 1/θ̇ = ∞
         omega = period = rel_res = mu = float("nan")
-        iters, newton_ok, ok_int = 0, False, False
+        iters, ok = 0, False
     else:
-        omega, period, rel_res, iters, mu, newton_ok, ok_int = _solve_orbit_arrays(
+        omega, period, rel_res, iters, mu, ok = _solve_general(
             model, float(theta0), rtol, atol, int(warm_turns), int(max_newton)
         )
         omega, period, rel_res, mu = (float(x) for x in (omega, period, rel_res, mu))
-    converged = bool(newton_ok) and bool(ok_int) and np.isfinite(period) and omega > 0
+    converged = bool(ok) and np.isfinite(period) and omega > 0
     if not converged:
         if early:
             msg = "no forward-turning cycle: the motor's no-load speed at this voltage is not positive"
-        elif not bool(ok_int) or not np.isfinite(omega):
+        elif not np.isfinite(omega) or not np.isfinite(rel_res):
             msg = "crank stalls or integration fails within one turn (motor cannot drive the load)"
         else:
-            msg = f"Newton did not converge (relative residual {rel_res:.3g})"
+            msg = f"Newton did not converge (scaled residual {rel_res:.3g})"
         nan = np.full(int(n_samples), np.nan)
         return PeriodicOrbit(
             converged=False, message=msg, period=float("nan"), residual=rel_res,
@@ -410,13 +473,11 @@ def orbit_metrics(model: CrankDrive, n_samples: int = 361, rtol=DEFAULT_TOL, ato
     max_motor_speed [rad/s], floquet_multiplier [-], ok [bool])``; failed points
     have NaN metrics and ``ok = False``.
     """
-    omega, period, rel_res, _, mu, newton_ok, ok_int = _solve_orbit_arrays(
-        model, 0.0, rtol, atol, 3, 40
-    )
+    omega, period, _, _, mu, ok = _general_orbit(model, 0.0, rtol, atol, 3, 40)
     thetas = jnp.linspace(0.0, 2 * jnp.pi, n_samples)
     zs = _turn(model, omega, 0.0, rtol, atol, diffrax.SaveAt(ts=thetas)).ys
     wd = zs[:, 1]
-    ok = newton_ok & ok_int & jnp.isfinite(period) & (omega > 0)
+    ok = ok & jnp.isfinite(period) & (omega > 0) & jnp.all(jnp.isfinite(wd))
     nan = jnp.nan
     freq = jnp.where(ok, 1.0 / period, nan)
     tmax = jnp.where(ok, jnp.max(jnp.abs(model.motor_torque(wd))), nan)

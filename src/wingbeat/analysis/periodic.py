@@ -9,7 +9,13 @@ whose forcing has period ``period`` [s] — e.g. a
   problem ``Φ_T(y0) = y0`` for the state at t = 0 of the periodic orbit by Newton's
   method (optimistix); the Jacobian of the one-period flow map ``Φ_T`` comes from
   forward-mode autodiff through the solver. Its eigenvalues at the solution are
-  the Floquet multipliers (orbit stable if all have modulus < 1).
+  the Floquet multipliers (orbit stable if all have modulus < 1). If Newton fails,
+  the transient is continued and Newton tried once more (``attempts`` = 2).
+- :func:`periodic_orbit` — the same for an autonomous model with unknown period
+  (e.g. a crank drive at constant voltage): Newton on the start state and the period
+  with a phase condition; the trivial multiplier 1 is left out of the verdict.
+- :func:`periodic_steady_state_batch` — many forced models of one structure in one
+  ``vmap``-batched, compiled solve (sweeps).
 
 Failures (step limit, Newton not converged, non-finite state) are reported in
 the result's ``success`` / ``message`` instead of raising, so sweeps can record
@@ -31,6 +37,8 @@ __all__ = [
     "PeriodicSolution",
     "arrays_as_leaves",
     "Simulation",
+    "periodic_orbit",
+    "periodic_orbit_arrays",
     "periodic_samples",
     "periodic_steady_state",
     "periodic_steady_state_batch",
@@ -76,6 +84,16 @@ class PeriodicSolution:
     residual : float
         ``max |Φ_T(y0) − y0|`` at the solution, scaled per component (see ``scale``).
     success : bool; message : str
+    iterations : int
+        Newton iterations of the attempt that produced the result.
+    attempts : int
+        1, or 2 if Newton failed after the first transient and the fallback (a longer
+        transient, then Newton again) was used.
+    autonomous : bool
+        True for an autonomous orbit (:func:`periodic_orbit`): one multiplier is then
+        the trivial 1 along the orbit, excluded from the stability verdict.
+    shift : (m,) array or None
+        Autonomous orbits with an advancing angle: ``y(T) = y(0) + shift``.
     """
 
     period: float
@@ -85,16 +103,34 @@ class PeriodicSolution:
     residual: float
     success: bool
     message: str
+    iterations: int = 0
+    attempts: int = 1
+    autonomous: bool = False
+    shift: np.ndarray | None = None
+
+    @property
+    def nontrivial_multipliers(self) -> np.ndarray:
+        """The Floquet multipliers that decide stability (sorted by modulus, largest first).
+
+        For an autonomous orbit the multiplier closest to 1 (the phase direction along
+        the orbit) is dropped; otherwise all of them.
+        """
+        m = np.asarray(self.floquet_multipliers)
+        if self.autonomous and m.size:
+            m = np.delete(m, int(np.argmin(np.abs(m - 1.0))))
+        return m
 
     @property
     def stable(self) -> bool:
-        """True if every Floquet multiplier has modulus < 1."""
-        return bool(self.success and np.max(np.abs(self.floquet_multipliers)) < 1.0)
+        """True if every non-trivial Floquet multiplier has modulus < 1."""
+        m = self.nontrivial_multipliers
+        return bool(self.success and (m.size == 0 or np.max(np.abs(m)) < 1.0))
 
     @property
     def max_multiplier(self) -> float:
-        """Largest Floquet multiplier modulus [-]."""
-        return float(np.max(np.abs(self.floquet_multipliers)))
+        """Largest non-trivial Floquet multiplier modulus [-]."""
+        m = self.nontrivial_multipliers
+        return float(np.max(np.abs(m))) if m.size else 0.0
 
 
 def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None):
@@ -170,6 +206,13 @@ def _flow(model, y0, period, rtol, atol, max_steps):
     return sol.ys[-1], sol.result == diffrax.RESULTS.successful
 
 
+def _root(residual, z0, rtol, newton_steps):
+    newton = optx.Newton(rtol=100 * rtol, atol=100 * rtol)
+    root = optx.root_find(residual, newton, z0, max_steps=newton_steps, throw=False)
+    res = jnp.max(jnp.abs(residual(root.value, None)))
+    return root.value, root.result == optx.RESULTS.successful, res, root.stats["num_steps"]
+
+
 def _shoot(model, y_start, period, scale, rtol, atol, max_steps, newton_steps):
     """Newton on the scaled one-period residual; differentiable in the model (implicit)."""
 
@@ -177,10 +220,24 @@ def _shoot(model, y_start, period, scale, rtol, atol, max_steps, newton_steps):
         y = z * scale
         return (_flow(model, y, period, rtol, atol, max_steps)[0] - y) / scale
 
-    newton = optx.Newton(rtol=100 * rtol, atol=100 * rtol)
-    root = optx.root_find(residual, newton, y_start / scale, max_steps=newton_steps, throw=False)
-    res = jnp.max(jnp.abs(residual(root.value, None)))
-    return root.value * scale, root.result == optx.RESULTS.successful, res
+    z, ok, res, iters = _root(residual, y_start / scale, rtol, newton_steps)
+    return z * scale, ok, res, iters
+
+
+def _monodromy_and_samples(model, y_star, period, n_samples, rtol, atol, max_steps):
+    """One forward-mode pass over a period: the monodromy matrix and the sampled orbit."""
+    ts = jnp.linspace(0.0, period, n_samples)
+
+    def sampled(y0):
+        sol = _solve(
+            model, y0, 0.0, period, diffrax.SaveAt(ts=ts), rtol, atol, max_steps,
+            diffrax.ForwardMode(),
+        )  # fmt: skip
+        ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+        return sol.ys[-1], (sol.ys, ok)
+
+    monodromy, (ys, ok) = jax.jacfwd(sampled, has_aux=True)(y_star)
+    return monodromy, ts, ys, ok
 
 
 def _sample(model, y_star, period, n_samples, rtol, atol, max_steps):
@@ -201,39 +258,44 @@ def _transient(model, y_guess, period, transient, rtol, atol, max_steps):
 
 
 def _periodic_core(model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps):
-    y_star, root_ok, res = _shoot(
+    y_star, root_ok, res, iters = _shoot(
         model, y_start, period, scale, rtol, atol, max_steps, newton_steps
     )
-    monodromy = jax.jacfwd(lambda y: _flow(model, y, period, rtol, atol, max_steps)[0])(y_star)
+    monodromy, ts, ys, samp_ok = _monodromy_and_samples(
+        model, y_star, period, n_samples, rtol, atol, max_steps
+    )
     mults = jnp.linalg.eigvals(monodromy)
-    ts, ys, samp_ok = _sample(model, y_star, period, n_samples, rtol, atol, max_steps)
     ok = root_ok & samp_ok & (res < 1e4 * rtol)
-    return ts, ys, mults, res, ok
+    return ts, ys, mults, res, ok, iters
 
 
 _periodic = eqx.filter_jit(_periodic_core)
 
 
-def _one_steady_state(model, y_guess, period, transient, n_samples, rtol, atol, max_steps,
-                      newton_steps):  # fmt: skip
-    """Transient (its last period sets the Newton scale) + shooting, all traceable."""
+def _one_steady_state(model, y_guess, period, transient, transient_cap, n_samples, rtol, atol,
+                      max_steps, newton_steps):  # fmt: skip
+    """Transient (its last period sets the Newton scale) + shooting, all traceable.
+
+    ``transient`` (whole periods, ≥ 1) is traced; ``transient_cap`` (static) bounds it
+    for the step limit, so the fallback pass with another length shares the compilation.
+    """
     t_end = transient * period
     ts = t_end - period + period * jnp.linspace(0.0, 1.0, 17)
     sol = _solve(
         model, y_guess, 0.0, t_end, diffrax.SaveAt(ts=ts), rtol, atol,
-        max_steps * max(transient, 1),
+        max_steps * max(transient_cap, 1),
     )  # fmt: skip
     tr_ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
     mag = jnp.max(jnp.abs(sol.ys), axis=0)
     scale = jnp.maximum(mag, 1e-3 * jnp.max(mag) + 1e-30)
     scale = jnp.where(tr_ok, scale, 1.0)
     y_start = jnp.where(tr_ok, sol.ys[-1], y_guess)
-    ts, ys, mults, res, ok = _periodic_core(
+    ts, ys, mults, res, ok, iters = _periodic_core(
         model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps
     )
     ok = ok & tr_ok & jnp.all(jnp.isfinite(ys))
     code = jnp.where(tr_ok, jnp.where(ok, 0, 2), 1)
-    return ts, ys, mults, res, code
+    return ts, ys, mults, res, code, iters, y_start
 
 
 _BATCH_MESSAGES = (
@@ -244,15 +306,16 @@ _BATCH_MESSAGES = (
 
 
 @eqx.filter_jit
-def _batch(dynamic, static, y_guess, periods, transient, n_samples, rtol, atol, max_steps,
-           newton_steps):  # fmt: skip
-    def one(dyn, period):
+def _batch(dynamic, static, y_guess, periods, transient, transient_cap, n_samples, rtol, atol,
+           max_steps, newton_steps):  # fmt: skip
+    def one(dyn, y0, period):
         model = eqx.combine(dyn, static)
         return _one_steady_state(
-            model, y_guess, period, transient, n_samples, rtol, atol, max_steps, newton_steps
-        )
+            model, y0, period, transient, transient_cap, n_samples, rtol, atol, max_steps,
+            newton_steps,
+        )  # fmt: skip
 
-    return jax.vmap(one)(dynamic, periods)
+    return jax.vmap(one)(dynamic, y_guess, periods)
 
 
 def stack_models(models):
@@ -285,6 +348,7 @@ def periodic_steady_state_batch(
     atol=1e-12,
     max_steps=50_000,
     newton_steps=20,
+    fallback_periods=None,
 ):
     """Periodic steady states of many models at once (``vmap`` over one compiled solve).
 
@@ -293,32 +357,60 @@ def periodic_steady_state_batch(
     models : sequence of models
         Same structure, differing only in numbers (e.g. one design at several drive
         frequencies); each needs ``vector_field`` and ``period``.
-    y_guess : array (m,)
-        Common starting state at t = 0 [SI].
-    transient_periods, n_samples, rtol, atol, max_steps, newton_steps
-        As in :func:`periodic_steady_state` (the Newton scale comes from the last
-        transient period).
+    y_guess : array (m,) or (len(models), m)
+        Starting state(s) at t = 0 [SI], common or one per model.
+    transient_periods : int ≥ 1
+        Whole periods integrated before Newton's method (its last period sets the scale).
+    n_samples, rtol, atol, max_steps, newton_steps
+        As in :func:`periodic_steady_state`.
+    fallback_periods : int, optional
+        Fallback when Newton fails: the failed points continue their transient for this
+        many more periods (default ``transient_periods``) and Newton starts again, in
+        one more batch of the same size (so it shares the compilation). 0 disables it.
 
     Returns
     -------
     list of PeriodicSolution
         One per model, in order; failures reported in ``success`` / ``message``.
     """
-    dynamic, static = stack_models(models)
+    n_tr = int(transient_periods)
+    if n_tr < 1:
+        raise ValueError(f"transient_periods must be >= 1 for a batch, got {transient_periods}")
+    n_fb = n_tr if fallback_periods is None else int(fallback_periods)
+    models = list(models)
     periods = jnp.asarray([float(m.period) for m in models])
-    ts, ys, mults, res, code = _batch(
-        dynamic, static, jnp.asarray(y_guess, dtype=float), periods, int(transient_periods),
-        int(n_samples), rtol, atol, max_steps, newton_steps,
-    )  # fmt: skip
-    ts, ys, mults, res, code = (np.asarray(a) for a in (ts, ys, mults, res, code))
-    out = []
+    y_guess = jnp.asarray(y_guess, dtype=float)
+    y0 = jnp.broadcast_to(y_guess, (len(models), y_guess.shape[-1]))
+    dynamic, static = stack_models(models)
+    cap = max(n_tr, n_fb)
+
+    def run(dyn, y_start, per, n):
+        out = _batch(
+            dyn, static, y_start, per, jnp.asarray(float(n)), cap, int(n_samples), rtol, atol,
+            max_steps, newton_steps,
+        )  # fmt: skip
+        return [np.array(a) for a in out]  # writable copies (the fallback fills them)
+
+    ts, ys, mults, res, code, iters, y_end = run(dynamic, y0, periods, n_tr)
+    attempts = np.ones(len(models), int)
+    failed = np.flatnonzero(code == 2)
+    if n_fb > 0 and failed.size:
+        # pad the failed points to the batch size: the same shapes reuse the compilation
+        take = np.resize(failed, len(models))
+        dyn_f = jax.tree_util.tree_map(lambda a: a[take], dynamic)
+        out = run(dyn_f, jnp.asarray(y_end[take]), periods[take], n_fb)
+        for arr, new in zip((ts, ys, mults, res, code, iters), out[:6], strict=True):
+            arr[failed] = new[: failed.size]
+        attempts[failed] = 2
+    sols = []
     for i in range(len(models)):
         c = int(code[i])
         msg = _BATCH_MESSAGES[c]
         if c == 2:
-            msg += f" (residual {float(res[i]):.2e})"
+            msg += f" (residual {float(res[i]):.2e}"
+            msg += ", also after the fallback transient)" if attempts[i] > 1 else ")"
         m = mults[i]
-        out.append(
+        sols.append(
             PeriodicSolution(
                 period=float(periods[i]),
                 time=ts[i],
@@ -327,9 +419,11 @@ def periodic_steady_state_batch(
                 residual=float(res[i]),
                 success=c == 0,
                 message=msg,
+                iterations=int(iters[i]),
+                attempts=int(attempts[i]),
             )
         )
-    return out
+    return sols
 
 
 def periodic_samples(
@@ -347,11 +441,17 @@ def periodic_samples(
     -------
     ts : (n_samples,) [s]; ys : (n_samples, m); ok : bool array (converged and finite)
     """
-    y_star, root_ok, res = _shoot(
+    y_star, root_ok, res, _ = _shoot(
         model, y_start, period, scale, rtol, atol, max_steps, newton_steps
     )
     ts, ys, samp_ok = _sample(model, y_star, period, n_samples, rtol, atol, max_steps)
     return ts, ys, root_ok & samp_ok & (res < 1e4 * rtol)
+
+
+def _scale_from(samples, y_ref):
+    """Per-component magnitude for Newton's scaling, floored at 1e-3 of the largest."""
+    mag = np.maximum(np.max(np.abs(samples - y_ref), axis=0), np.abs(y_ref))
+    return np.maximum(mag, 1e-3 * np.max(mag) + 1e-30)
 
 
 def periodic_steady_state(
@@ -365,6 +465,7 @@ def periodic_steady_state(
     atol=1e-13,
     max_steps=50_000,
     newton_steps=20,
+    fallback_periods=None,
 ):
     """Periodic steady state of a periodically forced model by shooting.
 
@@ -379,11 +480,15 @@ def periodic_steady_state(
         Whole periods integrated before Newton's method starts.
     scale : array (m,), optional
         Typical magnitude of each state component (Newton works on ``y / scale``);
-        default: the magnitude of the transient's end state, floored.
+        default: the magnitude of the transient's second half, floored.
     n_samples : int
         Samples over one period in the result.
     rtol, atol : float
         Integration tolerances.
+    fallback_periods : int, optional
+        If Newton fails, integrate this many more periods from where the transient
+        ended and start Newton again (default ``max(transient_periods, 10)``; 0 turns
+        the fallback off). ``attempts`` in the result says whether it was used.
 
     Returns
     -------
@@ -393,31 +498,41 @@ def periodic_steady_state(
     """
     period = float(model.period if period is None else period)
     y_guess = jnp.asarray(y_guess, dtype=float)
-    # one sampled transient: its end state starts Newton, its second half sets the scale
-    pre = simulate(
-        model, y_guess, transient_periods * period, n_samples=4 * transient_periods + 1,
-        rtol=rtol, atol=atol, max_steps=max_steps * max(transient_periods, 1),
-    )  # fmt: skip
-    transient_ok = pre.success
-    y_start = jnp.asarray(pre.state[-1]) if transient_ok else y_guess
-    if scale is None:
-        if transient_ok:
+    n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
+    plan = [int(transient_periods)] + ([n_fb] if n_fb > 0 else [])
+    user_scale = scale
+    y_start = y_guess
+    for attempt, n_tr in enumerate(plan, start=1):  # noqa: B007 (used after the loop)
+        # one sampled transient: its end starts Newton, its second half sets the scale
+        pre = simulate(
+            model, y_start, n_tr * period, n_samples=4 * n_tr + 1, rtol=rtol, atol=atol,
+            max_steps=max_steps * max(n_tr, 1),
+        )  # fmt: skip
+        if not pre.success:
+            transient_ok = False
+            break
+        transient_ok = True
+        y_start = jnp.asarray(pre.state[-1])
+        if user_scale is None:
             mag = np.max(np.abs(pre.state[len(pre.state) // 2 :]), axis=0)
             scale = np.maximum(mag, 1e-3 * np.max(mag) + 1e-30)
-        else:
-            scale = np.ones_like(np.asarray(y_guess))
-    scale = jnp.asarray(scale, dtype=float)
-    # the period goes in as an array: a Python float would be a compile-time constant
-    ts, ys, mults, res, ok = _periodic(
-        model, y_start, jnp.asarray(period), scale, n_samples, rtol, atol, max_steps, newton_steps
-    )
-    ok = bool(ok) and transient_ok
-    if ok:
-        msg = ""
-    elif not transient_ok:
+        # the period goes in as an array: a Python float would be a compile-time constant
+        ts, ys, mults, res, ok, iters = _periodic(
+            model, y_start, jnp.asarray(period), jnp.asarray(scale, dtype=float), n_samples,
+            rtol, atol, max_steps, newton_steps,
+        )  # fmt: skip
+        if bool(ok):
+            break
+    if not transient_ok:
         msg = "transient integration failed (step limit or non-finite state)"
-    else:
-        msg = f"shooting did not converge (residual {float(res):.2e})"
+        if attempt == 1:
+            return _failed(period, n_samples, len(y_guess), msg)
+        msg = f"shooting did not converge, and the fallback transient failed: {msg}"
+        return _failed(period, n_samples, len(y_guess), msg, attempts=attempt)
+    ok = bool(ok)
+    msg = "" if ok else f"shooting did not converge (residual {float(res):.2e})"
+    if not ok and len(plan) > 1:
+        msg += f", also after a {plan[-1]}-period fallback transient"
     mults = np.asarray(mults)
     return PeriodicSolution(
         period=period,
@@ -427,6 +542,223 @@ def periodic_steady_state(
         residual=float(res),
         success=ok,
         message=msg,
+        iterations=int(iters),
+        attempts=attempt,
+    )
+
+
+def _failed(period, n_samples, m, message, attempts=1, autonomous=False):
+    nan = np.full((int(n_samples), m), np.nan)
+    return PeriodicSolution(
+        period=float(period), time=np.full(int(n_samples), np.nan), state=nan,
+        floquet_multipliers=np.full(m, np.nan, dtype=complex), residual=float("nan"),
+        success=False, message=message, attempts=attempts, autonomous=autonomous,
+    )  # fmt: skip
+
+
+class _TimeScaled(eqx.Module):
+    """``dy/ds = T f(sT, y)`` on s ∈ [0, 1]: the period T becomes a parameter."""
+
+    model: object
+    period: jnp.ndarray
+
+    def vector_field(self, s, y, args=None):
+        return self.period * self.model.vector_field(s * self.period, y, args)
+
+
+@eqx.filter_jit
+def periodic_orbit_arrays(model, y_ref, period_guess, scale, shift, phase_index, n_samples, rtol,
+                          atol, max_steps, newton_steps):  # fmt: skip
+    """Traceable core of :func:`periodic_orbit` (no transient, no fallback); ``vmap``-able.
+
+    Newton on (y0, T) from ``(y_ref, period_guess)`` with the phase condition
+    ``phase_index`` (−1: the plane through ``y_ref`` orthogonal to the flow; i ≥ 0:
+    ``y0[i] = y_ref[i]``), then the monodromy and ``n_samples`` samples in one
+    forward-mode pass. ``scale`` (m,) sets Newton's units, ``shift`` (m,) the advance
+    per cycle.
+
+    Returns
+    -------
+    time (n,) [s], state (n, m), multipliers (m,) complex, period [s], residual,
+    ok (bool), iterations
+    """
+    f_ref = model.vector_field(0.0, y_ref, None) * period_guess / scale
+    f_ref = f_ref / jnp.linalg.norm(f_ref)
+    t_scale = period_guess
+
+    def split(z):
+        return z[:-1] * scale, z[-1] * t_scale
+
+    def residual(z, _):
+        y, period = split(z)
+        end, _ = _flow(_TimeScaled(model, period), y, 1.0, rtol, atol, max_steps)
+        periodicity = (end - y - shift) / scale
+        if phase_index < 0:  # the plane through y_ref orthogonal to the flow there
+            phase = jnp.dot((y - y_ref) / scale, f_ref)
+        else:  # the section y[i] = y_ref[i]
+            phase = (y[phase_index] - y_ref[phase_index]) / scale[phase_index]
+        return jnp.concatenate([periodicity, phase[None]])
+
+    z0 = jnp.concatenate([y_ref / scale, jnp.ones(1)])
+    z, root_ok, res, iters = _root(residual, z0, rtol, newton_steps)
+    y_star, period = split(z)
+    scaled = _TimeScaled(model, period)
+    monodromy, s, ys, samp_ok = _monodromy_and_samples(
+        scaled, y_star, 1.0, n_samples, rtol, atol, max_steps
+    )
+    ok = root_ok & samp_ok & (res < 1e4 * rtol) & (period > 0)
+    return s * period, ys, jnp.linalg.eigvals(monodromy), period, res, ok, iters
+
+
+def _first_return(model, y_ref, period_guess, scale, shift, phase, rtol, atol, max_steps,
+                  per_period=64):  # fmt: skip
+    """Period estimate: the first return to the phase section within 3 ``period_guess``.
+
+    Newton's basin in the period is narrow (it readily converges to 2T, 3T, … from a
+    rough guess), so Newton starts from the time at which the trajectory from ``y_ref``
+    next crosses the section in the same direction, nearest to ``y_ref`` (linear
+    interpolation between samples). Falls back to ``period_guess`` if there is no
+    crossing.
+    """
+    n = 3 * per_period
+    sim = simulate(
+        model, jnp.asarray(y_ref), 3 * period_guess, n_samples=n + 1, rtol=rtol, atol=atol,
+        max_steps=3 * max_steps,
+    )  # fmt: skip
+    if not sim.success:
+        return period_guess
+    ys = (sim.state - y_ref - shift) / scale  # section through y_ref + shift
+    f = np.asarray(model.vector_field(0.0, jnp.asarray(y_ref), None)) / scale
+    if phase < 0:
+        g = ys @ (f / np.linalg.norm(f))
+    else:
+        g = ys[:, phase] * (1.0 if f[phase] >= 0 else -1.0)
+    k = np.flatnonzero((g[1:-1] < 0) & (g[2:] >= 0)) + 1  # upward crossings after t = 0
+    if k.size == 0:
+        return period_guess
+    w = -g[k] / (g[k + 1] - g[k])
+    t = sim.time[k] + w * (sim.time[k + 1] - sim.time[k])
+    y = ys[k] + w[:, None] * (ys[k + 1] - ys[k])
+    dist = np.max(np.abs(y), axis=1)
+    near = np.flatnonzero(dist <= max(0.1, 2 * np.min(dist)))
+    return float(t[near[0]])
+
+
+def periodic_orbit(
+    model,
+    y_guess,
+    period_guess,
+    shift=None,
+    phase_index=None,
+    transient_periods=10,
+    scale=None,
+    n_samples=201,
+    rtol=1e-10,
+    atol=1e-13,
+    max_steps=50_000,
+    newton_steps=20,
+    fallback_periods=None,
+):
+    """Periodic orbit of an autonomous model whose period is unknown, by shooting.
+
+    The unknowns are the start state ``y0`` and the period ``T``; the equations are
+    periodicity ``Φ_T(y0) − y0 − shift = 0`` and one phase condition that pins where on
+    the orbit ``y0`` lies. Newton's method (optimistix) solves them with the Jacobian
+    from forward-mode autodiff through the diffrax solve (time is rescaled to
+    s = t/T ∈ [0, 1], so T is an ordinary parameter). The Floquet multipliers are the
+    eigenvalues of ∂Φ_T/∂y0 at the solution; one of them is the trivial 1 along the
+    orbit, which :attr:`PeriodicSolution.stable` leaves out.
+
+    Parameters
+    ----------
+    model : object with ``vector_field(t, y, args)`` not depending on t
+    y_guess : array (m,)
+        Starting state [SI]; the transient starts here.
+    period_guess : float
+        Estimate of the period [s] (the transient lasts ``transient_periods`` of it and
+        Newton starts from it).
+    shift : array (m,), optional
+        For a coordinate that advances by a fixed amount per cycle (a crank angle:
+        ``shift = (2π, 0, …)``); default zeros. The vector field must be periodic in it;
+        the start state is reduced modulo the shift.
+    phase_index : int, optional
+        Phase condition. None (default): ``y0`` lies on the plane through the transient's
+        end state orthogonal to the flow there (always transversal). An index i: ``y0[i]``
+        keeps its start value (a Poincaré section ``y[i] = const``; component i must be
+        moving there, e.g. a crank angle).
+    transient_periods : int
+        Transient length in units of ``period_guess`` before Newton (0: start at
+        ``y_guess``).
+    scale : array (m,), optional
+        Typical magnitude per component (default: from the transient's last period).
+    n_samples, rtol, atol, max_steps, newton_steps
+        As in :func:`periodic_steady_state`.
+    fallback_periods : int, optional
+        If Newton fails, integrate this many more ``period_guess`` from where the first
+        transient ended and try again (default ``max(transient_periods, 10)``; 0: off).
+
+    Returns
+    -------
+    PeriodicSolution
+        ``autonomous=True``; ``period`` is the solved period, ``time`` runs from 0 to it.
+    """
+    y_guess = jnp.asarray(y_guess, dtype=float)
+    m = y_guess.shape[-1]
+    period_guess = float(period_guess)
+    if not (np.isfinite(period_guess) and period_guess > 0):
+        raise ValueError(f"period_guess must be a positive number of seconds, got {period_guess}")
+    shift = np.zeros(m) if shift is None else np.asarray(shift, dtype=float)
+    if shift.shape != (m,):
+        raise ValueError(f"shift must have shape ({m},), got {shift.shape}")
+    if phase_index is not None and not 0 <= int(phase_index) < m:
+        raise ValueError(f"phase_index must be in 0..{m - 1} or None, got {phase_index}")
+    phase = -1 if phase_index is None else int(phase_index)
+    n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
+    plan = [int(transient_periods)] + ([n_fb] if n_fb > 0 else [])
+    y_start = np.asarray(y_guess)
+    for attempt, n_tr in enumerate(plan, start=1):
+        if n_tr > 0:
+            pre = simulate(
+                model, jnp.asarray(y_start), n_tr * period_guess, n_samples=16 * n_tr + 1,
+                rtol=rtol, atol=atol, max_steps=max_steps * n_tr,
+            )  # fmt: skip
+            if not pre.success:
+                msg = "transient integration failed (step limit or non-finite state)"
+                return _failed(period_guess, n_samples, m, msg, attempt, autonomous=True)
+            y_start, last = pre.state[-1], pre.state[-17:]
+        else:
+            last = y_start[None, :]
+        j = np.flatnonzero(shift)
+        if j.size:  # reduce the advancing coordinate(s) to the first cycle
+            k = np.floor(y_start[j[0]] / shift[j[0]])
+            y_start, last = y_start - k * shift, last - k * shift
+        sc = _scale_from(last, y_start) if scale is None else np.asarray(scale, dtype=float)
+        t_guess = _first_return(
+            model, y_start, period_guess, sc, shift, phase, rtol, atol, max_steps
+        )
+        ts, ys, mults, period, res, ok, iters = periodic_orbit_arrays(
+            model, jnp.asarray(y_start), jnp.asarray(t_guess), jnp.asarray(sc),
+            jnp.asarray(shift), phase, int(n_samples), rtol, atol, max_steps, newton_steps,
+        )  # fmt: skip
+        if bool(ok):
+            break
+    ok = bool(ok)
+    msg = "" if ok else f"shooting did not converge (residual {float(res):.2e})"
+    if not ok and len(plan) > 1:
+        msg += f", also after a {plan[-1]}-period fallback transient"
+    mults = np.asarray(mults)
+    return PeriodicSolution(
+        period=float(period),
+        time=np.asarray(ts),
+        state=np.asarray(ys),
+        floquet_multipliers=mults[np.argsort(-np.abs(mults))],
+        residual=float(res),
+        success=ok,
+        message=msg,
+        iterations=int(iters),
+        attempts=attempt,
+        autonomous=True,
+        shift=shift if j.size else None,
     )
 
 
