@@ -16,7 +16,14 @@ ratio. Compilation is timed separately (``compile_s``). Implemented so far:
   paper's equation of motion written out in numpy. ``--quick`` times the baseline on
   every 10th point and scales to the grid.
 
-See benchmarks/README.md for recorded figures and what is not implemented yet.
+- ``drag_parity_steady_state``: one Uncut PARITy steady state at rtol 1e-8 against a
+  transient integrated until the cycle-to-cycle change is below the tolerance.
+- ``monte_carlo``: drag-parity wing-asymmetry Monte Carlo through ``run_sweep`` on a
+  2-worker local Dask cluster at two sample counts (throughput and peak memory).
+- ``cli_cold_warm``: ``wingbeat run drag-parity`` in fresh processes with an empty and
+  then a filled JAX persistent compilation cache.
+
+See benchmarks/README.md for recorded figures and what is missed.
 """
 
 from __future__ import annotations
@@ -205,9 +212,157 @@ def bench_drag_parity_steady(quick: bool) -> dict:
     }
 
 
+# ----------------------------------------------------------------------------------------
+# Monte Carlo on a local Dask cluster
+# ----------------------------------------------------------------------------------------
+MC_SAMPLE = "wings.right_uncut.inertia_zz=normal(48.6 mg*mm**2, 1.5 mg*mm**2)"
+
+
+def _peak_rss_mb():
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: kB
+
+
+def _mc_run(n: int, workers: int, chunk: int, transient: int, out_dir) -> dict:
+    """One drag-parity Monte Carlo through run_sweep on a fresh local cluster."""
+    import tomllib
+
+    from distributed import Client, LocalCluster
+
+    from wingbeat.analysis.sweep import SweepSpec, parse_sample, run_sweep
+    from wingbeat.cases import CASES
+
+    design = tomllib.loads(CASES["drag-parity"].design_path.read_text())
+    spec = SweepSpec(samples=(parse_sample(MC_SAMPLE),), n_samples=n, seed=1, chunk=chunk,
+                     transient_periods=transient, warm_start=True)  # fmt: skip
+    stamps = []
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True) as cluster:
+        with Client(cluster) as client:
+            t0 = time.perf_counter()
+            ds = run_sweep(design, spec, out_dir / f"mc_{n}.nc", client=client,
+                           progress=lambda done, total: stamps.append((time.perf_counter(), done)))  # fmt: skip
+            wall = time.perf_counter() - t0
+            worker_rss = list(client.run(_peak_rss_mb).values())
+    # steady throughput: from the moment every worker has finished its first chunk
+    # (compilation included before that) to the end
+    first = [t for t, d in stamps if d >= min(workers * chunk, n)]
+    t_first = first[0] if first else t0
+    pts = n - min(workers * chunk, n)
+    return {
+        "samples": n, "wall_s": wall, "first_chunks_s": t_first - t0,
+        "points_per_s": pts / (stamps[-1][0] - t_first) if pts else float("nan"),
+        "converged": int(ds["success"].sum()), "worker_peak_rss_mb": worker_rss,
+        "client_peak_rss_mb": _peak_rss_mb(),
+    }  # fmt: skip
+
+
+def bench_monte_carlo(quick: bool) -> dict:
+    """10,000-sample drag-parity wing-asymmetry Monte Carlo on a 2-worker local cluster.
+
+    ``wingbeat sweep drag-parity --sample MC_SAMPLE --samples N --warm-start --transient 2
+    --workers 2``, run for two sample counts (1,000 and 10,000; ``--quick``: 64 and 256)
+    to show throughput and that peak memory does not grow with N. Baseline: one sample's
+    solve_ivp transient-to-steady integration (as in ``drag_parity_steady_state``; in
+    ``--quick`` 20 periods timed and scaled to the periods it needs), times N / 2 workers.
+    """
+    import tempfile
+    from pathlib import Path
+
+    sizes = (64, 256) if quick else (1000, 10000)
+    workers, chunk, transient = 2, 32, 2
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = [_mc_run(n, workers, chunk, transient, Path(tmp)) for n in sizes]
+    per_point_base, periods = _drag_parity_baseline_point(quick)
+    n = sizes[-1]
+    ours = runs[-1]["wall_s"]
+    base = per_point_base * n / workers
+    return {
+        "ours_s": ours,
+        "baseline_s": base,
+        "ratio": base / ours,
+        "compile_s": runs[-1]["first_chunks_s"],
+        "runs": runs,
+        "baseline_per_point_s": per_point_base,
+        "baseline_periods": periods,
+        "peak_rss_growth": max(runs[-1]["worker_peak_rss_mb"]) / max(runs[0]["worker_peak_rss_mb"]),
+        "target": "throughput reported; peak memory flat from 1,000 to 10,000 samples",
+    }
+
+
+def _drag_parity_baseline_point(quick: bool):
+    import jax
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.cases import CASES
+    from wingbeat.design.drag_parity import build_flapping_system
+    from wingbeat.design.load import load_design
+
+    resolved = load_design(CASES["drag-parity"].design_path)
+    model = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    f = jax.jit(lambda t, y: model.vector_field(t, y))
+    f(0.0, jnp.zeros(8)).block_until_ready()
+
+    def rhs(t, y):
+        return np.asarray(f(t, y))
+
+    rtol = resolved.design.solver.rtol
+    t0 = time.perf_counter()
+    if quick:
+        y = np.zeros(8)
+        for _ in range(20):
+            y = solve_ivp(rhs, (0.0, float(model.period)), y, rtol=rtol, atol=rtol * 1e-3).y[:, -1]
+        per_period = (time.perf_counter() - t0) / 20
+        periods = 1599  # measured by drag_parity_steady_state at rtol 1e-8
+        return per_period * periods, periods
+    _, periods = _transient_to_steady(rhs, np.zeros(8), float(model.period), rtol)
+    return time.perf_counter() - t0, periods
+
+
+# ----------------------------------------------------------------------------------------
+# cold and warm CLI run (JAX persistent compilation cache)
+# ----------------------------------------------------------------------------------------
+def bench_cli_cold_warm(quick: bool) -> dict:
+    """Wall time of ``wingbeat run drag-parity`` with an empty, then a filled, JAX cache.
+
+    Both runs are fresh processes; ``WINGBEAT_CACHE_DIR`` points at a new folder, so the
+    first run compiles everything and the second reads the compiled programs back.
+    ``--quick`` uses the smaller default case (apparatus) instead.
+    """
+    import os
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    case = "apparatus" if quick else "drag-parity"
+    exe = Path(sys.executable).with_name("wingbeat")
+    times = []
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, WINGBEAT_CACHE_DIR=str(Path(tmp) / "cache"))
+        for k in range(2):
+            t0 = time.perf_counter()
+            subprocess.run([str(exe), "run", case, "--out", str(Path(tmp) / f"out{k}")],
+                           env=env, check=True, capture_output=True)  # fmt: skip
+            times.append(time.perf_counter() - t0)
+        entries = len(list((Path(tmp) / "cache").rglob("*")))
+    cold, warm = times
+    return {
+        "ours_s": warm,
+        "baseline_s": cold,
+        "ratio": cold / warm,
+        "compile_s": cold - warm,
+        "case": case,
+        "cache_entries": entries,
+        "note": "baseline = the cold run (empty cache); ours = the warm run",
+    }
+
+
 BENCHMARKS = {
     "hybrid_sweep": bench_hybrid_sweep,
     "drag_parity_steady_state": bench_drag_parity_steady,
+    "monte_carlo": bench_monte_carlo,
+    "cli_cold_warm": bench_cli_cold_warm,
 }
 
 

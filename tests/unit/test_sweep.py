@@ -6,6 +6,7 @@ One small hybrid-actuator sweep (chunk 2) is compiled once and reused by every t
 
 from __future__ import annotations
 
+import json
 import tomllib
 
 import jax.numpy as jnp
@@ -127,6 +128,22 @@ def test_resume_after_interruption_loses_and_repeats_nothing(grid_result, tmp_pa
     assert seen[-1] == GRID.n_points
     for v in ("stroke_pp_left", "stroke_pp_right", "mean_yaw_torque"):
         np.testing.assert_array_equal(ds[v].values, ds_full[v].values)
+
+
+def test_warm_start_with_a_short_transient_finds_the_same_orbits(grid_result, tmp_path):
+    # every point starts from the nominal design's orbit and integrates 2 periods
+    # instead of 10 from rest (the design's 10 become the Newton fallback)
+    ds_full, _ = grid_result
+    spec = _spec("drive.frequency=25 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2",
+                 transient_periods=2, warm_start=True)  # fmt: skip
+    ds = run_sweep(DESIGN, spec, tmp_path / "warm.nc")
+    assert int(ds["success"].sum()) == 4
+    for v in ("stroke_pp_left", "stroke_pp_right"):
+        np.testing.assert_allclose(ds[v].values, ds_full[v].values, atol=1e-6)  # rad
+    recorded = json.loads(ds.attrs["sweep_spec_json"])
+    assert recorded["warm_start"] is True and recorded["transient_periods"] == 2
+    with pytest.raises(DesignError, match="--transient"):
+        _spec("drive.frequency=25 Hz:35 Hz:2", transient_periods=0)
 
 
 def test_resume_refuses_a_different_sweep(tmp_path):

@@ -51,6 +51,7 @@ __all__ = [
     "SampleParameter",
     "SweepSpec",
     "evaluate_chunk",
+    "nominal_start",
     "parse_grid",
     "parse_sample",
     "point_protocol",
@@ -96,7 +97,13 @@ class SampleParameter:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """What to vary: grid ``axes`` or random ``samples`` (``n_samples`` draws, ``seed``)."""
+    """What to vary: grid ``axes`` or random ``samples`` (``n_samples`` draws, ``seed``).
+
+    ``transient_periods`` overrides the design's ``[solver] transient_periods`` for the
+    points (the design's value then serves as the Newton fallback). ``warm_start``
+    starts every point from the nominal design's periodic state instead of from rest:
+    for Monte Carlo around a design, a short transient then suffices.
+    """
 
     axes: tuple[GridAxis, ...] = ()
     samples: tuple[SampleParameter, ...] = ()
@@ -104,6 +111,8 @@ class SweepSpec:
     seed: int = 0
     metrics: tuple[str, ...] = ()
     chunk: int = DEFAULT_CHUNK
+    transient_periods: int | None = None
+    warm_start: bool = False
 
     def __post_init__(self):
         if bool(self.axes) == bool(self.samples):
@@ -118,6 +127,11 @@ class SweepSpec:
             raise DesignError("--vary/--sample", keys, "a key is given twice")
         if self.chunk < 1:
             raise DesignError("--chunk", self.chunk, "must be at least 1")
+        if self.transient_periods is not None and not 1 <= self.transient_periods <= 2000:
+            raise DesignError(
+                "--transient", self.transient_periods, "must be a whole number of periods",
+                "1 to 2000",
+            )  # fmt: skip
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -286,11 +300,46 @@ def point_protocol(kind: str) -> PointProtocol:
     )  # fmt: skip
 
 
-def evaluate_chunk(design: dict, spec: SweepSpec, start: int, stop: int) -> dict:
+def _solver_kwargs(proto: PointProtocol, resolved, spec: SweepSpec) -> dict:
+    kw = dict(proto.solver(resolved))
+    if spec.transient_periods is not None:
+        # the design's own transient becomes the fallback when Newton fails
+        kw["fallback_periods"] = kw["transient_periods"]
+        kw["transient_periods"] = spec.transient_periods
+    return kw
+
+
+def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
+    """Start state [SI] of the nominal design's periodic orbit (for ``warm_start``).
+
+    Solved with the design's full transient, as a batch of the sweep's chunk size (so it
+    shares the chunks' compilation). Raises ``DesignError`` if it does not converge.
+    """
+    from wingbeat.analysis.periodic import periodic_steady_state_batch
+    from wingbeat.design.load import validate
+
+    proto = point_protocol(design["meta"]["kind"])
+    resolved = validate(design, "<sweep nominal>")
+    model = proto.build(resolved)
+    kw = _solver_kwargs(proto, resolved, spec)
+    kw["transient_periods"] = kw.get("fallback_periods", kw["transient_periods"])
+    sol = periodic_steady_state_batch([model] * spec.chunk, proto.y_guess(model), **kw)[0]
+    if not sol.success:
+        raise DesignError(
+            "--warm-start", True, f"the nominal design has no steady state ({sol.message})",
+            "run without --warm-start",
+        )  # fmt: skip
+    return [float(x) for x in sol.state[0]]
+
+
+def evaluate_chunk(
+    design: dict, spec: SweepSpec, start: int, stop: int, y_start: list | None = None
+) -> dict:
     """Evaluate points ``start … stop−1`` of a sweep (in this process; also a Dask task).
 
-    Returns a dict of arrays: one (n,) float array per metric, ``success`` (n,) bool and
-    ``reason`` (n,) str.
+    ``y_start`` (state at t = 0 [SI]) replaces the design kind's start from rest
+    (``warm_start``). Returns a dict of arrays: one (n,) float array per metric,
+    ``success`` (n,) bool and ``reason`` (n,) str.
     """
     import jax.numpy as jnp
 
@@ -309,14 +358,15 @@ def evaluate_chunk(design: dict, spec: SweepSpec, start: int, stop: int) -> dict
         try:
             resolved = validate(apply_values(design, spec.keys, v, spec.units()), "<sweep point>")
             models.append(proto.build(resolved))
-            solver = solver or proto.solver(resolved)
+            solver = solver or _solver_kwargs(proto, resolved, spec)
             idx.append(i)
         except WingbeatError as err:
             out["reason"][i] = f"invalid design: {err}"
     if models:
         # pad to the chunk size so every chunk shares one compilation
         pad = models + [models[0]] * max(spec.chunk - len(models), 0)
-        sols = periodic_steady_state_batch(pad, proto.y_guess(models[0]), **solver)
+        y0 = proto.y_guess(models[0]) if y_start is None else jnp.asarray(y_start)
+        sols = periodic_steady_state_batch(pad, y0, **solver)
         dyn, static = stack_models(pad)
         ts = jnp.stack([jnp.asarray(s.time) for s in sols])
         ys = jnp.stack([jnp.asarray(s.state) for s in sols])
@@ -429,15 +479,20 @@ def run_sweep(
     fp = spec.fingerprint(design)
     if parts.exists():
         meta = parts / "sweep.json"
-        old = json.loads(meta.read_text()).get("fingerprint") if meta.is_file() else None
-        if old != fp:
+        info = json.loads(meta.read_text()) if meta.is_file() else {}
+        if info.get("fingerprint") != fp:
             raise DesignError(
                 "--out", str(out), f"{parts} holds partial results of a different sweep",
                 "remove that folder or choose another --out",
             )  # fmt: skip
     else:
+        info = {"fingerprint": fp}
+        if spec.warm_start:  # before anything is written: a failure leaves no output
+            info["warm_start"] = nominal_start(design, spec)
         parts.mkdir(parents=True)
-        (parts / "sweep.json").write_text(json.dumps({"fingerprint": fp}))
+        (parts / "sweep.json").write_text(json.dumps(info))
+    # solved once and kept with the parts, so a resumed sweep starts from the same state
+    y_start = info.get("warm_start") if spec.warm_start else None
     chunks = _chunks(spec)
     todo = [c for c in chunks if not (parts / _part_name(c)).is_file()]
     done_pts = spec.n_points - sum(b - a for a, b in todo)
@@ -456,14 +511,17 @@ def run_sweep(
         for c in todo:
             if stop_after is not None and new >= stop_after:
                 return None
-            store(c, evaluate_chunk(design, spec, *c))
+            store(c, evaluate_chunk(design, spec, *c, y_start=y_start))
             new += 1
             done_pts += c[1] - c[0]
             say(done_pts, spec.n_points)
     else:
         from distributed import as_completed
 
-        futures = {client.submit(evaluate_chunk, design, spec, *c, pure=False): c for c in todo}
+        futures = {
+            client.submit(evaluate_chunk, design, spec, *c, y_start=y_start, pure=False): c
+            for c in todo
+        }
         for fut in as_completed(futures):
             c = futures[fut]
             store(c, fut.result())

@@ -181,6 +181,22 @@ def sweep_cmd(
         str | None, typer.Option("--scheduler", help="Use the Dask scheduler at ADDRESS.")
     ] = None,
     chunk: Annotated[int, typer.Option("--chunk", help="Points per batched solve.")] = 32,
+    transient: Annotated[
+        int | None,
+        typer.Option(
+            "--transient",
+            help="Transient periods per point (default: the design's [solver] value, "
+            "which then becomes the fallback if Newton fails).",
+        ),
+    ] = None,
+    warm_start: Annotated[
+        bool,
+        typer.Option(
+            "--warm-start",
+            help="Start every point from the nominal design's periodic state "
+            "(Monte Carlo around a design; pair with a short --transient).",
+        ),
+    ] = False,
 ) -> None:
     """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
     from wingbeat.analysis.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
@@ -202,6 +218,8 @@ def sweep_cmd(
             seed=seed,
             metrics=tuple(metric or ()),
             chunk=chunk,
+            transient_periods=transient,
+            warm_start=warm_start,
         )
         check_sweep(design, spec)
         if out.suffix != ".nc":

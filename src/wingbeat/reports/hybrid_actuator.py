@@ -20,7 +20,11 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from wingbeat.analysis.flapping_cycle import YAW, FlappingCycle, flapping_cycle  # noqa: E402
-from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state  # noqa: E402
+from wingbeat.analysis.periodic import (  # noqa: E402
+    arrays_as_leaves,
+    periodic_steady_state,
+    periodic_steady_state_batch,
+)
 from wingbeat.design.hybrid_actuator import (  # noqa: E402
     ResolvedHybridActuator,
     build_correlated_system,
@@ -38,6 +42,7 @@ __all__ = [
     "peak_frequency",
     "run",
     "solve_cycle",
+    "solve_cycles",
     "summary",
 ]
 
@@ -100,6 +105,26 @@ def solve_cycle(model, resolved: ResolvedHybridActuator, y_guess=None) -> Flappi
     return flapping_cycle(model, sol)
 
 
+def solve_cycles(models, resolved: ResolvedHybridActuator) -> list[FlappingCycle]:
+    """Periodic steady states of models of one structure in one batched solve.
+
+    :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` with the design's
+    solver settings (one compilation, ``vmap`` over the models), from rest.
+    """
+    s = resolved.design.solver
+    models = [arrays_as_leaves(m) for m in models]
+    n = len(models[0].kinematics.coordinate_names)
+    sols = periodic_steady_state_batch(
+        models,
+        jnp.zeros(2 * n),
+        transient_periods=s.transient_periods,
+        n_samples=s.samples_per_period,
+        rtol=s.rtol,
+        atol=s.rtol * 1e-6,
+    )
+    return [flapping_cycle(m, sol) for m, sol in zip(models, sols, strict=True)]
+
+
 def peak_frequency(frequencies, amplitude) -> float:
     """Frequency of the maximum of a sampled response [Hz], refined by a parabola
     through the largest sample and its neighbours (the grid end if the maximum is there)."""
@@ -150,29 +175,36 @@ def run(resolved: ResolvedHybridActuator, progress=None) -> HybridRun:
     ok = np.zeros(shape, bool)
     msg = np.full(shape, "", dtype=object)
     mult = np.full(shape, np.nan)
-    for j, d2 in enumerate(d2s):
-        for i, f in enumerate(freqs):
-            say(f"sweep {j * len(freqs) + i + 1}/{pp.shape[0] * pp.shape[1]}")
-            c = solve_cycle(arrays_as_leaves(build_correlated_system(resolved, f, d2)), resolved)
-            ok[i, j], msg[i, j] = c.success, c.message
-            mult[i, j] = np.max(np.abs(c.floquet_multipliers))
-            if c.success:
-                pp[i, j] = c.stroke_pp
-                d1a[i, j] = 0.5 * np.ptp(c.state[:, 0])
-                lift[i, j] = c.mean_lift
-                torque[i, j] = c.mean_torque_B
-
-    correlated, passive = {}, {}
-    for d2 in d2s:
-        say(f"design point, delta2 = {d2 * 1e6:g} um")
-        key = delta2_key(d2)
-        correlated[key] = solve_cycle(
-            arrays_as_leaves(build_correlated_system(resolved, d.drive.frequency, d2)), resolved
-        )
-        if d.rotation.passive:
-            passive[key] = solve_cycle(
-                arrays_as_leaves(build_passive_system(resolved, d.drive.frequency, d2)), resolved
+    # every frequency × δ2 point and the design-frequency points: one batched solve
+    grid = [(i, j) for j in range(len(d2s)) for i in range(len(freqs))]
+    say(f"sweep: {len(grid)} + {len(d2s)} steady states in one batch")
+    cycles = solve_cycles(
+        [build_correlated_system(resolved, freqs[i], d2s[j]) for i, j in grid]
+        + [build_correlated_system(resolved, d.drive.frequency, d2) for d2 in d2s],
+        resolved,
+    )
+    for (i, j), c in zip(grid, cycles, strict=False):
+        ok[i, j], msg[i, j] = c.success, c.message
+        mult[i, j] = np.max(np.abs(c.floquet_multipliers))
+        if c.success:
+            pp[i, j] = c.stroke_pp
+            d1a[i, j] = 0.5 * np.ptp(c.state[:, 0])
+            lift[i, j] = c.mean_lift
+            torque[i, j] = c.mean_torque_B
+    correlated = {delta2_key(d2): c for d2, c in zip(d2s, cycles[len(grid) :], strict=True)}
+    passive = {}
+    if d.rotation.passive:
+        say("passive-rotation comparison")
+        passive = dict(
+            zip(
+                (delta2_key(d2) for d2 in d2s),
+                solve_cycles(
+                    [build_passive_system(resolved, d.drive.frequency, d2) for d2 in d2s],
+                    resolved,
+                ),
+                strict=True,
             )
+        )
     return HybridRun(
         resolved, kin_d2, eq1, closure, freqs, d2s, pp, d1a, lift, torque, ok, msg, mult,
         correlated, passive,
