@@ -206,21 +206,24 @@ def _flow(model, y0, period, rtol, atol, max_steps):
     return sol.ys[-1], sol.result == diffrax.RESULTS.successful
 
 
-def _root(residual, z0, rtol, newton_steps):
+def _root(residual, z0, rtol, newton_steps, final_residual=True):
+    """Newton (optimistix); ``final_residual=False`` skips re-evaluating the residual at
+    the root (one more period) when the caller gets it from a later pass anyway."""
     newton = optx.Newton(rtol=100 * rtol, atol=100 * rtol)
     root = optx.root_find(residual, newton, z0, max_steps=newton_steps, throw=False)
-    res = jnp.max(jnp.abs(residual(root.value, None)))
+    res = jnp.max(jnp.abs(residual(root.value, None))) if final_residual else jnp.nan
     return root.value, root.result == optx.RESULTS.successful, res, root.stats["num_steps"]
 
 
-def _shoot(model, y_start, period, scale, rtol, atol, max_steps, newton_steps):
+def _shoot(model, y_start, period, scale, rtol, atol, max_steps, newton_steps,
+           final_residual=True):  # fmt: skip
     """Newton on the scaled one-period residual; differentiable in the model (implicit)."""
 
     def residual(z, _):
         y = z * scale
         return (_flow(model, y, period, rtol, atol, max_steps)[0] - y) / scale
 
-    z, ok, res, iters = _root(residual, y_start / scale, rtol, newton_steps)
+    z, ok, res, iters = _root(residual, y_start / scale, rtol, newton_steps, final_residual)
     return z * scale, ok, res, iters
 
 
@@ -258,12 +261,13 @@ def _transient(model, y_guess, period, transient, rtol, atol, max_steps):
 
 
 def _periodic_core(model, y_start, period, scale, n_samples, rtol, atol, max_steps, newton_steps):
-    y_star, root_ok, res, iters = _shoot(
-        model, y_start, period, scale, rtol, atol, max_steps, newton_steps
+    y_star, root_ok, _, iters = _shoot(
+        model, y_start, period, scale, rtol, atol, max_steps, newton_steps, False
     )
     monodromy, ts, ys, samp_ok = _monodromy_and_samples(
         model, y_star, period, n_samples, rtol, atol, max_steps
     )
+    res = jnp.max(jnp.abs(ys[-1] - y_star) / scale)  # the sampled period ends at Φ_T(y*)
     mults = jnp.linalg.eigvals(monodromy)
     ok = root_ok & samp_ok & (res < 1e4 * rtol)
     return ts, ys, mults, res, ok, iters
@@ -600,12 +604,13 @@ def periodic_orbit_arrays(model, y_ref, period_guess, scale, shift, phase_index,
         return jnp.concatenate([periodicity, phase[None]])
 
     z0 = jnp.concatenate([y_ref / scale, jnp.ones(1)])
-    z, root_ok, res, iters = _root(residual, z0, rtol, newton_steps)
+    z, root_ok, _, iters = _root(residual, z0, rtol, newton_steps, final_residual=False)
     y_star, period = split(z)
     scaled = _TimeScaled(model, period)
     monodromy, s, ys, samp_ok = _monodromy_and_samples(
         scaled, y_star, 1.0, n_samples, rtol, atol, max_steps
     )
+    res = jnp.max(jnp.abs(ys[-1] - y_star - shift) / scale)  # periodicity at the root
     ok = root_ok & samp_ok & (res < 1e4 * rtol) & (period > 0)
     return s * period, ys, jnp.linalg.eigvals(monodromy), period, res, ok, iters
 
