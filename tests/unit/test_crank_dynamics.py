@@ -367,4 +367,5 @@ def test_liouville_multiplier_equals_the_monodromy_determinant():
     assert sol.success, sol.message
     assert float(np.real(np.prod(sol.floquet_multipliers))) == pytest.approx(float(mu), rel=1e-5)
     assert sol.max_multiplier == pytest.approx(float(mu), rel=1e-5)
-    assert float(_liouville_multiplier(m, w0, 0.0, 1e-10, 1e-10)) == pytest.approx(float(mu))
+    mu_again, mu_ok = _liouville_multiplier(m, w0, 0.0, 1e-10, 1e-10)
+    assert bool(mu_ok) and float(mu_again) == pytest.approx(float(mu))

@@ -262,6 +262,7 @@ def test_repelling_limit_cycle_is_found_and_reported_unstable():
         (dict(period_guess=float("nan")), "period_guess"),
         (dict(period_guess=1.0, shift=[1.0, 2.0, 3.0]), "shift"),
         (dict(period_guess=1.0, phase_index=2), "phase_index"),
+        (dict(period_guess=1.0, n_samples=1), "n_samples"),
     ],
 )
 def test_autonomous_bad_arguments_are_rejected(kwargs, match):

@@ -326,8 +326,8 @@ def _general_orbit(model, theta0, rtol, atol, warm_turns, max_newton):
         model, y_ref, t_w, scale, jnp.asarray(_SHIFT), 0, 2, rtol, atol, 100_000, max_newton
     )
     omega0 = ys[0, 1]
-    mu = _liouville_multiplier(model, omega0, theta0, rtol, atol)
-    ok = ok & jnp.isfinite(period) & (omega0 > 0)
+    mu, mu_ok = _liouville_multiplier(model, omega0, theta0, rtol, atol)
+    ok = ok & mu_ok & jnp.isfinite(period) & (period > 0) & (omega0 > 0)
     return omega0, period, res, iters, mu, ok
 
 
@@ -352,7 +352,8 @@ def _liouville_multiplier(model, omega0, theta0, rtol, atol):
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol), max_steps=100_000,
         throw=False,
     )  # fmt: skip
-    return jnp.exp(sol.ys[-1, 2])
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.isfinite(sol.ys[-1, 2])
+    return jnp.exp(sol.ys[-1, 2]), ok
 
 
 def _angle_map_orbit(model, theta0, rtol, atol, warm_turns, max_newton):
@@ -438,6 +439,13 @@ def periodic_orbit(
             msg = "no forward-turning cycle: the motor's no-load speed at this voltage is not positive"
         elif not np.isfinite(omega) or not np.isfinite(rel_res):
             msg = "crank stalls or integration fails within one turn (motor cannot drive the load)"
+        elif not (omega > 0 and period > 0):
+            msg = (
+                f"shooting converged to a cycle that is not forward-turning "
+                f"(crank speed {omega:.3g} rad/s, period {period:.3g} s)"
+            )
+        elif not np.isfinite(mu):
+            msg = "the Floquet-multiplier integration over the cycle failed"
         else:
             msg = f"Newton did not converge (scaled residual {rel_res:.3g})"
         nan = np.full(int(n_samples), np.nan)
@@ -480,6 +488,7 @@ def orbit_metrics(model: CrankDrive, n_samples: int = 361, rtol=DEFAULT_TOL, ato
     ok = ok & jnp.isfinite(period) & (omega > 0) & jnp.all(jnp.isfinite(wd))
     nan = jnp.nan
     freq = jnp.where(ok, 1.0 / period, nan)
+    mu = jnp.where(ok, mu, nan)
     tmax = jnp.where(ok, jnp.max(jnp.abs(model.motor_torque(wd))), nan)
     smax = jnp.where(ok, jnp.max(jnp.abs(model.motor_speed(wd))), nan)
     return freq, tmax, smax, mu, ok

@@ -363,8 +363,9 @@ def periodic_steady_state_batch(
         frequencies); each needs ``vector_field`` and ``period``.
     y_guess : array (m,) or (len(models), m)
         Starting state(s) at t = 0 [SI], common or one per model.
-    transient_periods : int ≥ 1
-        Whole periods integrated before Newton's method (its last period sets the scale).
+    transient_periods : int
+        Whole periods integrated before Newton's method; at least 1 is used (its last
+        period sets the scale).
     n_samples, rtol, atol, max_steps, newton_steps
         As in :func:`periodic_steady_state`.
     fallback_periods : int, optional
@@ -377,9 +378,9 @@ def periodic_steady_state_batch(
     list of PeriodicSolution
         One per model, in order; failures reported in ``success`` / ``message``.
     """
-    n_tr = int(transient_periods)
-    if n_tr < 1:
-        raise ValueError(f"transient_periods must be >= 1 for a batch, got {transient_periods}")
+    _check_samples(n_samples)
+    # at least one period: the transient's last period sets Newton's scale
+    n_tr = max(int(transient_periods), 1)
     n_fb = n_tr if fallback_periods is None else int(fallback_periods)
     models = list(models)
     periods = jnp.asarray([float(m.period) for m in models])
@@ -410,6 +411,8 @@ def periodic_steady_state_batch(
     for i in range(len(models)):
         c = int(code[i])
         msg = _BATCH_MESSAGES[c]
+        if c == 1 and attempts[i] > 1:
+            msg = f"shooting did not converge, and the fallback transient failed: {msg}"
         if c == 2:
             msg += f" (residual {float(res[i]):.2e}"
             msg += ", also after the fallback transient)" if attempts[i] > 1 else ")"
@@ -450,6 +453,12 @@ def periodic_samples(
     )
     ts, ys, samp_ok = _sample(model, y_star, period, n_samples, rtol, atol, max_steps)
     return ts, ys, root_ok & samp_ok & (res < 1e4 * rtol)
+
+
+def _check_samples(n_samples):
+    # the last sample is Φ_T(y*): the residual and the monodromy are taken from it
+    if int(n_samples) < 2:
+        raise ValueError(f"n_samples must be at least 2 (both ends of the period), got {n_samples}")
 
 
 def _scale_from(samples, y_ref):
@@ -500,6 +509,7 @@ def periodic_steady_state(
         Starting at phase t = 0 of the forcing. ``success`` is False (with the
         reason in ``message``) if the integration or Newton's method failed.
     """
+    _check_samples(n_samples)
     period = float(model.period if period is None else period)
     y_guess = jnp.asarray(y_guess, dtype=float)
     n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
@@ -707,6 +717,7 @@ def periodic_orbit(
     PeriodicSolution
         ``autonomous=True``; ``period`` is the solved period, ``time`` runs from 0 to it.
     """
+    _check_samples(n_samples)
     y_guess = jnp.asarray(y_guess, dtype=float)
     m = y_guess.shape[-1]
     period_guess = float(period_guess)
@@ -729,6 +740,8 @@ def periodic_orbit(
             )  # fmt: skip
             if not pre.success:
                 msg = "transient integration failed (step limit or non-finite state)"
+                if attempt > 1:
+                    msg = f"shooting did not converge, and the fallback transient failed: {msg}"
                 return _failed(period_guess, n_samples, m, msg, attempt, autonomous=True)
             y_start, last = pre.state[-1], pre.state[-17:]
         else:

@@ -168,7 +168,12 @@ class SweepSpec:
 
     def fingerprint(self, design: dict) -> str:
         """Hash of the spec and the design: partial results are reused only if equal."""
-        blob = json.dumps({"spec": asdict(self), "design": design}, sort_keys=True, default=str)
+        spec = asdict(self)
+        # options added later are hashed only when set, so older partial sweeps still resume
+        for key, default in (("transient_periods", None), ("warm_start", False)):
+            if spec[key] == default:
+                del spec[key]
+        blob = json.dumps({"spec": spec, "design": design}, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -312,8 +317,9 @@ def _solver_kwargs(proto: PointProtocol, resolved, spec: SweepSpec) -> dict:
 def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     """Start state [SI] of the nominal design's periodic orbit (for ``warm_start``).
 
-    Solved with the design's full transient, as a batch of the sweep's chunk size (so it
-    shares the chunks' compilation). Raises ``DesignError`` if it does not converge.
+    Solved with the design's full transient, as a batch of the sweep's chunk size with
+    the same step bound (so it shares the chunks' compilation). Raises ``DesignError``
+    if it does not converge.
     """
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.design.load import validate
@@ -322,7 +328,12 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     resolved = validate(design, "<sweep nominal>")
     model = proto.build(resolved)
     kw = _solver_kwargs(proto, resolved, spec)
-    kw["transient_periods"] = kw.get("fallback_periods", kw["transient_periods"])
+    # the design's full transient; the swapped fallback keeps the chunks' step bound
+    # (max of the two), so this solve shares their compilation
+    kw["transient_periods"], kw["fallback_periods"] = (
+        kw.get("fallback_periods", kw["transient_periods"]),
+        kw["transient_periods"],
+    )
     sol = periodic_steady_state_batch([model] * spec.chunk, proto.y_guess(model), **kw)[0]
     if not sol.success:
         raise DesignError(
