@@ -207,9 +207,15 @@ def _flow(model, y0, period, rtol, atol, max_steps):
 
 
 def _root(residual, z0, rtol, newton_steps, final_residual=True):
-    """Newton (optimistix); ``final_residual=False`` skips re-evaluating the residual at
-    the root (one more period) when the caller gets it from a later pass anyway."""
-    newton = optx.Newton(rtol=100 * rtol, atol=100 * rtol)
+    """Chord-Newton (optimistix): the Jacobian of the start only, reused every step.
+
+    One Jacobian costs a forward-mode pass with a tangent per state component (about
+    18 periods' worth for drag-parity), one step only a period, and shooting starts
+    after a transient, close to the root, where the chord's linear rate is tiny.
+    ``final_residual=False`` skips re-evaluating the residual at the root (one more
+    period) when the caller gets it from a later pass anyway.
+    """
+    newton = optx.Chord(rtol=100 * rtol, atol=100 * rtol)
     root = optx.root_find(residual, newton, z0, max_steps=newton_steps, throw=False)
     res = jnp.max(jnp.abs(residual(root.value, None))) if final_residual else jnp.nan
     return root.value, root.result == optx.RESULTS.successful, res, root.stats["num_steps"]

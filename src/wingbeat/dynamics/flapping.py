@@ -17,7 +17,11 @@ From these, with nothing expanded by hand:
   wing-frame origins),
 
 and the equations of motion ``M(q) q̈ = Q − bias(q, q̇)`` come from
-:mod:`wingbeat.dynamics.lagrange` (autodiff Hessians). Holonomic constraints
+:mod:`wingbeat.dynamics.lagrange` (autodiff Hessians), taken through the wing angles
+(:func:`~wingbeat.dynamics.lagrange.mapped_terms`: the second derivatives are those of
+the wings' kinetic energy in their own angles, chained through the linkage's
+``∂(φ, ψ)/∂q`` — exact, and the same equations as differentiating ``T(q, q̇)``
+directly, which the tests check). Holonomic constraints
 ``g(q) = 0`` are imposed with Lagrange multipliers (``L = T − V + λᵀ g``): the
 multipliers are solved together with q̈ from the index-1 system
 ``[M −Gᵀ; G 0][q̈; λ] = [Q − bias; −Ġ q̇ − 2β ġ − β² g]`` (Baumgarte-stabilised
@@ -39,6 +43,7 @@ from wingbeat.dynamics import lagrange
 from wingbeat.dynamics.wing_kinematics import (
     MIRROR_Y,
     R_BS_RIGHT,
+    angular_velocity_jacobian,
     angular_velocity_W,
     stroke_rotation,
 )
@@ -288,14 +293,40 @@ class FlappingSystem(eqx.Module):
         n = y.shape[-1] // 2
         return y[..., :n], y[..., n:]
 
+    def _angles_flat(self, q):
+        return self.kinematics.wing_angles(q).reshape(-1)
+
+    def _wing_kinetic(self, a, ad):
+        """``T`` in the wing angles ``a = (φ_0, ψ_0, φ_1, ψ_1, …)`` and their rates [J]."""
+        t = 0.0
+        for i, wing in enumerate(self.wings):
+            w = angular_velocity_W(a[2 * i], a[2 * i + 1], ad[2 * i], ad[2 * i + 1])
+            t = t + 0.5 * w @ wing.inertia_W @ w
+        return t
+
+    def _wing_mass(self, a, ad):
+        """Mass matrix of :meth:`_wing_kinetic`: block i is ``Jᵢᵀ Iᵢ Jᵢ``, ``Jᵢ = ∂ωᵢ/∂ȧᵢ``."""
+        blocks = []
+        for i, wing in enumerate(self.wings):
+            J = angular_velocity_jacobian(a[2 * i], a[2 * i + 1])
+            blocks.append(J.T @ wing.inertia_W @ J)
+        return jax.scipy.linalg.block_diag(*blocks)
+
+    def _mass_and_bias(self, q, qd):
+        # T(q, q̇) = T̃(a, ȧ) through the wing angles a = h(q): second derivatives of the
+        # cheap T̃ instead of T (lagrange.mapped_terms; the same equations, ~5x faster)
+        M, bias = lagrange.mapped_terms(
+            self._angles_flat, self._wing_kinetic, q, qd, mass=self._wing_mass
+        )
+        return M, bias + jax.grad(self.potential_energy)(q)
+
     def mass_matrix(self, q):
         """``M(q)`` [kg m² / kg], shape (n, n)."""
-        return lagrange.mass_matrix(self.kinetic_energy, q, jnp.zeros_like(q))
+        return self._mass_and_bias(q, jnp.zeros_like(q))[0]
 
     def solve_accelerations(self, t, q, qd):
         """``(q̈, λ)``: accelerations and constraint multipliers (λ empty if unconstrained)."""
-        M = lagrange.mass_matrix(self.kinetic_energy, q, qd)
-        bias = lagrange.velocity_terms(self.kinetic_energy, self.potential_energy, q, qd)
+        M, bias = self._mass_and_bias(q, qd)
         rhs = self.generalized_forces(t, q, qd) - bias
         if self.constraint is None:
             return jnp.linalg.solve(M, rhs), jnp.zeros(0)

@@ -29,9 +29,9 @@ def velocity_terms(kinetic: Callable, potential: Callable | None, q, qd):
 
     For a one-coordinate system this is the paper's ``C(θ, θ̇) θ̇`` (plus ``G(θ)``).
     """
-    dT_dqd = jax.grad(kinetic, argnums=1)
-    mixed = jax.jacfwd(dT_dqd, argnums=0)(q, qd)  # ∂/∂q (∂T/∂q̇)
-    bias = mixed @ qd - jax.grad(kinetic, argnums=0)(q, qd)
+    # (∂²T/∂q̇∂q) q̇ as one directional derivative of ∂T/∂q̇ (one tangent, not n)
+    mixed_qd = jax.jvp(lambda z: jax.grad(kinetic, argnums=1)(z, qd), (q,), (qd,))[1]
+    bias = mixed_qd - jax.grad(kinetic, argnums=0)(q, qd)
     if potential is not None:
         bias = bias + jax.grad(potential)(q)
     return bias
@@ -52,3 +52,37 @@ def accelerations(kinetic: Callable, potential: Callable | None, q, qd, Q):
     M = mass_matrix(kinetic, q, qd)
     bias = velocity_terms(kinetic, potential, q, qd)
     return jnp.linalg.solve(M, Q - bias)
+
+
+def mapped_terms(h: Callable, kinetic: Callable, q, qd, mass: Callable | None = None):
+    """Mass matrix and velocity terms of ``T(q, q̇) = T̃(a, ȧ)`` through a map ``a = h(q)``.
+
+    The Euler–Lagrange operator commutes with a holonomic map (the chain rule, exact):
+    ``d/dt ∂T/∂q̇ − ∂T/∂q = Aᵀ (d/dt ∂T̃/∂ȧ − ∂T̃/∂a)`` with ``A = ∂h/∂q`` and
+    ``ä = A q̈ + ∂²h[q̇, q̇]``, so
+
+    ``M = Aᵀ M̃ A`` and ``bias = Aᵀ (M̃ ∂²h[q̇, q̇] + b̃(a, ȧ))``,
+
+    where ``M̃ = ∂²T̃/∂ȧ²`` and ``b̃`` are the terms of :func:`velocity_terms` for ``T̃``
+    (no potential). Same result as :func:`mass_matrix` and :func:`velocity_terms` on
+    ``T`` itself, but the second derivatives are taken of ``T̃`` in the (few, cheap)
+    intermediate coordinates, which is several times faster when ``h`` is a linkage.
+
+    Parameters
+    ----------
+    h : callable ``q (n,) -> a (m,)``
+        The map to the intermediate coordinates (e.g. wing angles [rad]).
+    kinetic : callable ``T̃(a, ȧ) -> scalar`` [J]
+    q, qd : jax.Array, shape (n,)
+    mass : callable ``(a, ȧ) -> M̃ (m, m)`` or None
+        A cheaper way to the mass matrix of ``T̃`` (default: its Hessian in ``ȧ``).
+
+    Returns
+    -------
+    M : (n, n) mass matrix; bias : (n,) velocity terms (add ``∂V/∂q`` for the potential).
+    """
+    (a, ad), (_, a_bias) = jax.jvp(lambda z: jax.jvp(h, (z,), (qd,)), (q,), (qd,))
+    A = jax.jacfwd(h)(q)
+    Ma = mass(a, ad) if mass is not None else mass_matrix(kinetic, a, ad)
+    ba = velocity_terms(kinetic, None, a, ad)
+    return A.T @ Ma @ A, A.T @ (Ma @ a_bias + ba)
