@@ -208,6 +208,62 @@ def test_baseline_mass_matrix_is_the_parity_one(systems):
     np.testing.assert_array_equal(a["M"], b["M"])
 
 
+def _direct_terms(kinetic, q, qd):
+    """The textbook Euler–Lagrange terms of T(q, q̇): Hessian M and (∂²T/∂q̇∂q) q̇ − ∂T/∂q
+    with the mixed derivative as a full Jacobian (independent of lagrange.py's JVP form)."""
+    M = jax.hessian(kinetic, argnums=1)(q, qd)
+    mixed = jax.jacfwd(jax.grad(kinetic, argnums=1), argnums=0)(q, qd)
+    return M, mixed @ qd - jax.grad(kinetic, argnums=0)(q, qd)
+
+
+def test_lagrange_terms_through_a_map_equal_the_direct_ones():
+    """lagrange.mapped_terms (chain rule through a = h(q)) and velocity_terms (one JVP)
+    against the Hessians of T(q, q̇) = T̃(h(q), ∂h/∂q q̇), for a generic nonlinear map."""
+    from wingbeat.dynamics import lagrange
+
+    def h(q):
+        return jnp.stack([jnp.sin(q[0]) + q[1] ** 2, q[1] * q[2], jnp.cos(q[2]) + q[0],
+                          q[0] * q[1] * q[2]])  # fmt: skip
+
+    def K(a):  # configuration-dependent, positive definite
+        B = jnp.array([[1.0, a[0], 0.0, a[3]], [0.0, 1.0, a[1], 0.0],
+                       [a[2], 0.0, 1.0, a[0] * a[1]], [0.0, 0.0, 0.0, 1.0]])  # fmt: skip
+        return B.T @ B + jnp.eye(4)
+
+    def T_a(a, ad):
+        return 0.5 * ad @ K(a) @ ad
+
+    def T_q(q, qd):
+        return T_a(h(q), jax.jvp(h, (q,), (qd,))[1])
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, qd = jnp.asarray(rng.normal(size=3)), jnp.asarray(rng.normal(size=3))
+        M0, b0 = _direct_terms(T_q, q, qd)
+        for mass in (None, lambda a, ad: K(a)):
+            M, b = lagrange.mapped_terms(h, T_a, q, qd, mass=mass)
+            np.testing.assert_allclose(M, M0, rtol=1e-12, atol=1e-12 * np.abs(M0).max())
+            np.testing.assert_allclose(b, b0, rtol=1e-12, atol=1e-12 * np.abs(b0).max())
+        np.testing.assert_allclose(
+            lagrange.velocity_terms(T_q, None, q, qd), b0, rtol=1e-12, atol=1e-14
+        )
+
+
+@pytest.mark.parametrize("kind", ["parity", "baseline"])
+def test_flapping_equations_equal_the_direct_hessians(systems, kind):
+    """FlappingSystem's fast path (through the wing angles) equals the direct Hessians of
+    its kinetic energy T(q, q̇) at random states."""
+    sys = systems[kind]
+    _, q, qd = random_states(4, n=4, seed=5)
+    for qi, qdi in zip(q, qd, strict=True):
+        qi, qdi = jnp.asarray(qi), jnp.asarray(qdi)
+        M0, b0 = _direct_terms(sys.kinetic_energy, qi, qdi)
+        b0 = b0 + jax.grad(sys.potential_energy)(qi)
+        M, b = sys._mass_and_bias(qi, qdi)
+        np.testing.assert_allclose(M, M0, rtol=1e-10, atol=1e-12 * np.abs(M0).max())
+        np.testing.assert_allclose(b, b0, rtol=1e-10, atol=1e-12 * np.abs(b0).max())
+
+
 # ---- c. independent symbolic derivation -------------------------------------------------
 class SympyModel:
     """Euler–Lagrange equations of the parity system, derived with sympy from scratch.

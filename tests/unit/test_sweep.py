@@ -206,3 +206,46 @@ def test_drag_parity_monte_carlo_point(tmp_path):
     arm_torque = ds["mean_lift_left"].values * 1e-2
     assert np.all(arm_torque > 0)
     assert np.all(np.abs(ds["mean_yaw_torque"].values) < 1e-6 * arm_torque)
+
+
+def test_crank_drive_sweep_equals_single_orbits(tmp_path):
+    """Crank drives (autonomous, period solved for) sweep through their own batched orbit
+    solver: the points equal single `periodic_orbit` solves, a crank longer than the rod
+    is a failed point with the reason, and the forced-system options are refused."""
+    from wingbeat.analysis.crank_orbit import periodic_orbit
+    from wingbeat.design.load import build_crank_drive
+
+    design = tomllib.loads(CASES["apparatus"].design_path.read_text())
+    spec = SweepSpec(axes=(parse_grid("operating.voltage=12 V:24 V:2"),
+                           parse_grid("mechanism.crank_radius=1 cm:4 cm:2")), chunk=CHUNK)  # fmt: skip
+    ds = run_sweep(design, spec, tmp_path / "crank.nc")
+    np.testing.assert_array_equal(ds["success"].values.astype(bool), [[True, False]] * 2)
+    assert all("cannot assemble" in r or "rod" in r for r in ds["reason"].values[:, 1])
+    for i, v in enumerate((12.0, 24.0)):
+        o = periodic_orbit(build_crank_drive(validate(design, "x"), voltage=v))
+        assert o.converged
+        np.testing.assert_allclose(ds["frequency"].values[i, 0], o.frequency, rtol=1e-8)
+        # a sampled maximum: 361 crank angles in the sweep, the orbit's own samples here
+        np.testing.assert_allclose(ds["max_motor_torque"].values[i, 0], o.max_motor_torque,
+                                   rtol=1e-3)  # fmt: skip
+        assert 0 < ds["max_floquet_multiplier"].values[i, 0] < 1
+    assert ds["frequency"].attrs["units"] == "Hz"
+    assert ds["frequency"].values[1, 0] > ds["frequency"].values[0, 0]  # more volts, faster
+    for kw, opt in (
+        ({"warm_start": True}, "--warm-start"),
+        ({"transient_periods": 2}, "--transient"),
+    ):
+        bad = SweepSpec(axes=spec.axes, chunk=CHUNK, **kw)
+        with pytest.raises(DesignError, match=opt):
+            run_sweep(design, bad, tmp_path / "bad.nc")
+    assert not (tmp_path / "bad.nc").exists() and not (tmp_path / "bad.nc.parts").exists()
+
+
+def test_structure_changing_key_is_refused(tmp_path):
+    """A swept strip count changes the crank model's array shapes: exit before running."""
+    design = tomllib.loads(CASES["apparatus"].design_path.read_text())
+    design["aero"] |= {"method": "strip", "strips": 20}
+    spec = SweepSpec(axes=(parse_grid("aero.strips=20:40:2"),), chunk=CHUNK)
+    with pytest.raises(DesignError, match="structure"):
+        run_sweep(design, spec, tmp_path / "s.nc")
+    assert not (tmp_path / "s.nc.parts").exists()

@@ -6,9 +6,10 @@ whose forcing has period ``period`` [s] — e.g. a
 
 - :func:`simulate` — integrate from an initial state (diffrax Tsit5, adaptive).
 - :func:`periodic_steady_state` — integrate a transient, then solve the shooting
-  problem ``Φ_T(y0) = y0`` for the state at t = 0 of the periodic orbit by Newton's
-  method (optimistix); the Jacobian of the one-period flow map ``Φ_T`` comes from
-  forward-mode autodiff through the solver. Its eigenvalues at the solution are
+  problem ``Φ_T(y0) = y0`` for the state at t = 0 of the periodic orbit by a
+  chord-Newton method (optimistix ``Chord``: Newton with the start's Jacobian reused);
+  the Jacobian of the one-period flow map ``Φ_T`` comes from forward-mode autodiff
+  through the solver. Its eigenvalues at the solution are
   the Floquet multipliers (orbit stable if all have modulus < 1). If Newton fails,
   the transient is continued and Newton tried once more (``attempts`` = 2).
 - :func:`periodic_orbit` — the same for an autonomous model with unknown period
@@ -85,7 +86,8 @@ class PeriodicSolution:
         ``max |Φ_T(y0) − y0|`` at the solution, scaled per component (see ``scale``).
     success : bool; message : str
     iterations : int
-        Newton iterations of the attempt that produced the result.
+        Newton steps of the attempt that produced the result (chord steps for forced
+        shooting, which reuses the first Jacobian).
     attempts : int
         1, or 2 if Newton failed after the first transient and the fallback (a longer
         transient, then Newton again) was used.
@@ -206,16 +208,20 @@ def _flow(model, y0, period, rtol, atol, max_steps):
     return sol.ys[-1], sol.result == diffrax.RESULTS.successful
 
 
-def _root(residual, z0, rtol, newton_steps, final_residual=True):
-    """Chord-Newton (optimistix): the Jacobian of the start only, reused every step.
+def _root(residual, z0, rtol, newton_steps, final_residual=True, chord=False):
+    """Newton (optimistix), or with ``chord=True`` the chord variant: the start's
+    Jacobian only, reused every step.
 
-    One Jacobian costs a forward-mode pass with a tangent per state component (about
-    18 periods' worth for drag-parity), one step only a period, and shooting starts
-    after a transient, close to the root, where the chord's linear rate is tiny.
+    For forced shooting after a transient the chord pays: a Jacobian costs a
+    forward-mode pass with a tangent per state component (about 18 periods' worth for
+    drag-parity), a chord step one period, and the start is close to the root, where
+    the chord's linear rate is tiny. Autonomous orbits keep Newton: their start (a
+    first-return time) is rougher and their Jacobians are few tangents.
     ``final_residual=False`` skips re-evaluating the residual at the root (one more
     period) when the caller gets it from a later pass anyway.
     """
-    newton = optx.Chord(rtol=100 * rtol, atol=100 * rtol)
+    solver = optx.Chord if chord else optx.Newton
+    newton = solver(rtol=100 * rtol, atol=100 * rtol)
     root = optx.root_find(residual, newton, z0, max_steps=newton_steps, throw=False)
     res = jnp.max(jnp.abs(residual(root.value, None))) if final_residual else jnp.nan
     return root.value, root.result == optx.RESULTS.successful, res, root.stats["num_steps"]
@@ -223,13 +229,16 @@ def _root(residual, z0, rtol, newton_steps, final_residual=True):
 
 def _shoot(model, y_start, period, scale, rtol, atol, max_steps, newton_steps,
            final_residual=True):  # fmt: skip
-    """Newton on the scaled one-period residual; differentiable in the model (implicit)."""
+    """Chord-Newton on the scaled one-period residual; differentiable in the model
+    (implicit function theorem at the root)."""
 
     def residual(z, _):
         y = z * scale
         return (_flow(model, y, period, rtol, atol, max_steps)[0] - y) / scale
 
-    z, ok, res, iters = _root(residual, y_start / scale, rtol, newton_steps, final_residual)
+    z, ok, res, iters = _root(
+        residual, y_start / scale, rtol, newton_steps, final_residual, chord=True
+    )
     return z * scale, ok, res, iters
 
 
@@ -308,11 +317,29 @@ def _one_steady_state(model, y_guess, period, transient, transient_cap, n_sample
     return ts, ys, mults, res, code, iters, y_start
 
 
-_BATCH_MESSAGES = (
-    "",
-    "transient integration failed (step limit or non-finite state)",
-    "shooting did not converge",
-)
+_TRANSIENT_FAILED = "transient integration failed (step limit or non-finite state)"
+
+
+def _fallback_plan(transient_periods, fallback_periods):
+    """Transient lengths to try: the transient, then the fallback (default
+    ``max(transient, 10)``; 0 turns it off)."""
+    n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
+    return [int(transient_periods)] + ([n_fb] if n_fb > 0 else [])
+
+
+def _transient_failed(attempt):
+    if attempt == 1:
+        return _TRANSIENT_FAILED
+    return f"shooting did not converge, and the fallback transient failed: {_TRANSIENT_FAILED}"
+
+
+def _shooting_message(ok, res, plan):
+    if ok:
+        return ""
+    msg = f"shooting did not converge (residual {float(res):.2e})"
+    if len(plan) > 1:
+        msg += f", also after a {plan[-1]}-period fallback transient"
+    return msg
 
 
 @eqx.filter_jit
@@ -345,6 +372,9 @@ def stack_models(models):
             a is not b and a != b for a, b in zip(leaves, s_leaves, strict=True)
         ):
             raise ValueError("models differ in structure or in a non-array value; cannot batch")
+    shapes = [[jnp.shape(x) for x in jax.tree_util.tree_leaves(d)] for d, _ in parts]
+    if any(sh != shapes[0] for sh in shapes[1:]):
+        raise ValueError("models differ in array shapes; cannot batch")
     dynamic = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *[p[0] for p in parts])
     return dynamic, static
 
@@ -416,12 +446,8 @@ def periodic_steady_state_batch(
     sols = []
     for i in range(len(models)):
         c = int(code[i])
-        msg = _BATCH_MESSAGES[c]
-        if c == 1 and attempts[i] > 1:
-            msg = f"shooting did not converge, and the fallback transient failed: {msg}"
-        if c == 2:
-            msg += f" (residual {float(res[i]):.2e}"
-            msg += ", also after the fallback transient)" if attempts[i] > 1 else ")"
+        plan = [n_tr, n_fb][: attempts[i]]
+        msg = ("", _transient_failed(attempts[i]), _shooting_message(False, res[i], plan))[c]
         m = mults[i]
         sols.append(
             PeriodicSolution(
@@ -518,8 +544,7 @@ def periodic_steady_state(
     _check_samples(n_samples)
     period = float(model.period if period is None else period)
     y_guess = jnp.asarray(y_guess, dtype=float)
-    n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
-    plan = [int(transient_periods)] + ([n_fb] if n_fb > 0 else [])
+    plan = _fallback_plan(transient_periods, fallback_periods)
     user_scale = scale
     y_start = y_guess
     for attempt, n_tr in enumerate(plan, start=1):  # noqa: B007 (used after the loop)
@@ -544,15 +569,9 @@ def periodic_steady_state(
         if bool(ok):
             break
     if not transient_ok:
-        msg = "transient integration failed (step limit or non-finite state)"
-        if attempt == 1:
-            return _failed(period, n_samples, len(y_guess), msg)
-        msg = f"shooting did not converge, and the fallback transient failed: {msg}"
-        return _failed(period, n_samples, len(y_guess), msg, attempts=attempt)
+        return _failed(period, n_samples, len(y_guess), _transient_failed(attempt), attempt)
     ok = bool(ok)
-    msg = "" if ok else f"shooting did not converge (residual {float(res):.2e})"
-    if not ok and len(plan) > 1:
-        msg += f", also after a {plan[-1]}-period fallback transient"
+    msg = _shooting_message(ok, res, plan)
     mults = np.asarray(mults)
     return PeriodicSolution(
         period=period,
@@ -735,8 +754,7 @@ def periodic_orbit(
     if phase_index is not None and not 0 <= int(phase_index) < m:
         raise ValueError(f"phase_index must be in 0..{m - 1} or None, got {phase_index}")
     phase = -1 if phase_index is None else int(phase_index)
-    n_fb = max(int(transient_periods), 10) if fallback_periods is None else int(fallback_periods)
-    plan = [int(transient_periods)] + ([n_fb] if n_fb > 0 else [])
+    plan = _fallback_plan(transient_periods, fallback_periods)
     y_start = np.asarray(y_guess)
     for attempt, n_tr in enumerate(plan, start=1):
         if n_tr > 0:
@@ -745,9 +763,7 @@ def periodic_orbit(
                 rtol=rtol, atol=atol, max_steps=max_steps * n_tr,
             )  # fmt: skip
             if not pre.success:
-                msg = "transient integration failed (step limit or non-finite state)"
-                if attempt > 1:
-                    msg = f"shooting did not converge, and the fallback transient failed: {msg}"
+                msg = _transient_failed(attempt)
                 return _failed(period_guess, n_samples, m, msg, attempt, autonomous=True)
             y_start, last = pre.state[-1], pre.state[-17:]
         else:
@@ -767,9 +783,7 @@ def periodic_orbit(
         if bool(ok):
             break
     ok = bool(ok)
-    msg = "" if ok else f"shooting did not converge (residual {float(res):.2e})"
-    if not ok and len(plan) > 1:
-        msg += f", also after a {plan[-1]}-period fallback transient"
+    msg = _shooting_message(ok, res, plan)
     mults = np.asarray(mults)
     return PeriodicSolution(
         period=float(period),

@@ -10,7 +10,8 @@ A sweep takes a design (the parsed TOML table), a :class:`SweepSpec` — grid ax
 2. the design kind's *point protocol* (:func:`point_protocol`) builds the numerical
    model, and the points of a chunk are solved together by
    :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
-   ``vmap``-batched solve);
+   ``vmap``-batched solve) — or, for autonomous models with their own orbit solver
+   (crank drives), by the protocol's batched ``evaluate``;
 3. the protocol's metrics (jittable, SI) are evaluated on each steady period.
 
 A point that fails — invalid at that value (e.g. a linkage that cannot assemble) or
@@ -275,18 +276,28 @@ class PointProtocol:
 
     Attributes
     ----------
-    build : callable resolved -> model (periodically forced, with ``period``)
+    build : callable resolved -> model (periodically forced, with ``period``, unless
+        ``evaluate`` is given)
     y_guess : callable model -> initial state
     metrics : callable (model, ts, ys) -> dict name -> scalar (jittable, SI)
     units : dict name -> unit string
     solver : callable resolved -> dict of periodic_steady_state_batch keyword arguments
+    evaluate : callable (dynamic, static) -> (dict name -> (n,) array, ok (n,) bool), optional
+        A batched evaluation of the stacked models (:func:`stack_models`) that replaces
+        the forced-periodic solve, for models with their own orbit solver (autonomous
+        crank drives). ``y_guess``, ``metrics`` and ``solver`` are then unused, and the
+        sweep options ``transient_periods`` and ``warm_start`` do not apply.
+    failure : str
+        The reason recorded for a point whose ``ok`` is False (with ``evaluate``).
     """
 
     build: Callable
-    y_guess: Callable
-    metrics: Callable
+    y_guess: Callable | None
+    metrics: Callable | None
     units: dict
     solver: Callable = field(default=lambda resolved: {})
+    evaluate: Callable | None = None
+    failure: str = "no steady state"
 
 
 def point_protocol(kind: str) -> PointProtocol:
@@ -299,9 +310,13 @@ def point_protocol(kind: str) -> PointProtocol:
         from wingbeat.reports.drag_parity import SWEEP_POINT
 
         return SWEEP_POINT
+    if kind == "crank-drive":
+        from wingbeat.reports.crank_drive import SWEEP_POINT
+
+        return SWEEP_POINT
     raise DesignError(
-        "meta.kind", kind, "sweeps are not available for this design kind yet",
-        "hybrid-actuator or drag-parity",
+        "meta.kind", kind, "sweeps are not available for this design kind",
+        "hybrid-actuator, drag-parity or crank-drive",
     )  # fmt: skip
 
 
@@ -376,19 +391,29 @@ def evaluate_chunk(
     if models:
         # pad to the chunk size so every chunk shares one compilation
         pad = models + [models[0]] * max(spec.chunk - len(models), 0)
-        y0 = proto.y_guess(models[0]) if y_start is None else jnp.asarray(y_start)
-        sols = periodic_steady_state_batch(pad, y0, **solver)
         dyn, static = stack_models(pad)
-        ts = jnp.stack([jnp.asarray(s.time) for s in sols])
-        ys = jnp.stack([jnp.asarray(s.state) for s in sols])
-        m = _metrics(proto.metrics, dyn, static, ts, ys)
-        for j, i in enumerate(idx):
-            s = sols[j]
-            if not s.success:
-                out["reason"][i] = s.message
+        if proto.evaluate is not None:
+            m, ok = proto.evaluate(dyn, static)
+            ok, m = np.asarray(ok), {k: np.asarray(v) for k, v in m.items()}
+            results = [
+                (bool(ok[j]), proto.failure, {k: float(v[j]) for k, v in m.items()})
+                for j in range(len(idx))
+            ]
+        else:
+            y0 = proto.y_guess(models[0]) if y_start is None else jnp.asarray(y_start)
+            sols = periodic_steady_state_batch(pad, y0, **solver)
+            ts = jnp.stack([jnp.asarray(s.time) for s in sols])
+            ys = jnp.stack([jnp.asarray(s.state) for s in sols])
+            m = _metrics(proto.metrics, dyn, static, ts, ys)
+            results = []
+            for j in range(len(idx)):
+                vals = {k: float(np.asarray(m[k])[j]) for k in names if k in m}
+                vals["max_floquet_multiplier"] = sols[j].max_multiplier
+                results.append((sols[j].success, sols[j].message, vals))
+        for (success, message, vals), i in zip(results, idx, strict=True):
+            if not success:
+                out["reason"][i] = message
                 continue
-            vals = {k: float(np.asarray(m[k])[j]) for k in names if k in m}
-            vals["max_floquet_multiplier"] = s.max_multiplier
             if not all(math.isfinite(vals[k]) for k in names):
                 out["reason"][i] = "non-finite metric"
                 continue
@@ -430,22 +455,47 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
     """Validate the spec against the design before anything runs (raises DesignError).
 
     The first and last points must be valid designs: a wrong key or unit fails here,
-    with the key named, and nothing is computed or written.
+    with the key named, and nothing is computed or written. Their models must have the
+    design's structure (a swept count or strip number would change array shapes).
     """
     from wingbeat.design.load import validate
 
     meta = design.get("meta")
     proto = point_protocol(meta.get("kind") if isinstance(meta, dict) else None)
     _check_metrics(spec, proto)
+    if proto.evaluate is not None:
+        for opt, value in (
+            ("--transient", spec.transient_periods),
+            ("--warm-start", spec.warm_start),
+        ):
+            if value is not None and value is not False:
+                raise DesignError(
+                    opt, value,
+                    f"does not apply to {meta['kind']} designs (their orbit solver warms up on its own)",
+                    "leave it out",
+                )  # fmt: skip
     if spec.axes:  # both grid corners: a wrong key, unit or range fails here
         probes = spec.point_values()[[0, -1]]
     else:  # the distributions' centres (a tail draw may be invalid: that point fails)
         probes = [[s.a if s.dist == "normal" else 0.5 * (s.a + s.b) for s in spec.samples]]
-    for v in probes:
+    models = []
+    for v in [None, *probes]:  # the design itself, then the probes
         try:
-            validate(apply_values(design, spec.keys, v, spec.units()), "<sweep>")
+            data = design if v is None else apply_values(design, spec.keys, v, spec.units())
+            models.append(proto.build(validate(data, "<sweep>")))
         except AssemblyError:
             pass  # impossible geometry at some points is a result (NaN + reason), not bad input
+    from wingbeat.analysis.periodic import stack_models
+
+    try:  # the points of a chunk share one compiled solve: the structure must not change
+        if len(models) > 1:
+            stack_models(models)
+    except ValueError as err:
+        raise DesignError(
+            "--vary/--sample", ", ".join(spec.keys),
+            f"changes the model's structure ({err})",
+            "continuous parameters (not counts, strip numbers or choices)",
+        ) from None  # fmt: skip
 
 
 def _chunks(spec: SweepSpec) -> list[tuple[int, int]]:

@@ -237,9 +237,10 @@ class FlappingSystem(eqx.Module):
 
     # -- energies ------------------------------------------------------------------------
     def kinetic_energy(self, q, qd):
-        """``T`` [J]."""
-        w = self.angular_velocities(q, qd)
-        return sum(0.5 * w[i] @ wing.inertia_W @ w[i] for i, wing in enumerate(self.wings))
+        """``T`` [J] (the wings' kinetic energy in their angles, the same function the
+        equations of motion differentiate)."""
+        a, ad = jax.jvp(self._angles_flat, (q,), (qd,))
+        return self._wing_kinetic(a, ad)
 
     def potential_energy(self, q):
         """``V`` [J] (flexures, wing hinges, actuator springs)."""

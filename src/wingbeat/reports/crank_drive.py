@@ -281,3 +281,54 @@ def _fig_aero(c: AeroTorqueCycle):
         f"Aerodynamic torque over one cycle at {c.flap_frequency:g} Hz (cf. paper Fig. 11)"
     )
     return fig
+
+
+# ----------------------------------------------------------------------------------------
+# sweep point (wingbeat sweep)
+# ----------------------------------------------------------------------------------------
+def _sweep_model(resolved: ResolvedCrankDrive):
+    from wingbeat.analysis.periodic import arrays_as_leaves
+
+    return arrays_as_leaves(build_crank_drive(resolved))
+
+
+def _sweep_evaluate(dyn, static):
+    """Batched steady orbits of stacked crank drives (autonomous: period solved for)."""
+    return _sweep_batch(dyn, static)
+
+
+def _make_sweep_batch():
+    import equinox as eqx
+    import jax
+
+    from wingbeat.analysis.crank_orbit import orbit_metrics
+
+    @eqx.filter_jit
+    def batch(dyn, static):
+        def one(d):
+            freq, tmax, smax, mu, ok = orbit_metrics(eqx.combine(d, static))
+            return {"frequency": freq, "max_motor_torque": tmax, "max_motor_speed": smax,
+                    "max_floquet_multiplier": mu}, ok  # fmt: skip
+
+        return jax.vmap(one)(dyn)
+
+    return batch
+
+
+_sweep_batch = _make_sweep_batch()
+
+
+def _sweep_point():
+    from wingbeat.analysis.sweep import PointProtocol
+
+    units = {"frequency": "Hz", "max_motor_torque": "N m", "max_motor_speed": "rad/s",
+             "max_floquet_multiplier": "1"}  # fmt: skip
+    return PointProtocol(
+        build=_sweep_model, y_guess=None, metrics=None, units=units, evaluate=_sweep_evaluate,
+        failure="no forward-turning steady cycle (stall or solver failure)",
+    )  # fmt: skip
+
+
+SWEEP_POINT = _sweep_point()
+"""How ``wingbeat sweep`` evaluates a crank-drive design: the steady orbit at the
+operating voltage (flapping frequency, motor torque and speed peaks, Floquet multiplier)."""
