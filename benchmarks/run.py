@@ -17,7 +17,8 @@ ratio. Compilation is timed separately (``compile_s``). Implemented so far:
   every 10th point and scales to the grid.
 
 - ``drag_parity_steady_state``: one Uncut PARITy steady state at rtol 1e-8 against a
-  transient integrated until the cycle-to-cycle change is below the tolerance.
+  transient integrated until the cycle-to-cycle change is below the tolerance (``--quick``:
+  20 baseline periods timed and scaled), plus a warm-started sweep point.
 - ``monte_carlo``: drag-parity wing-asymmetry Monte Carlo through ``run_sweep`` on a
   2-worker local Dask cluster at two sample counts (throughput and peak memory).
 - ``cli_cold_warm``: ``wingbeat run drag-parity`` in fresh processes with an empty and
@@ -211,6 +212,10 @@ def _transient_to_steady(rhs, y0, period, rtol, max_periods=2000):
 
 
 def bench_drag_parity_steady(quick: bool) -> dict:
+    """One Uncut PARITy steady state at rtol 1e-8, from rest (the design's 40-period
+    transient) and warm-started (a sweep point); ``--quick`` times 20 baseline periods
+    and scales them to the 1599 a full run measured."""
+    import equinox as eqx
     import jax
     import jax.numpy as jnp
 
@@ -248,9 +253,27 @@ def bench_drag_parity_steady(quick: bool) -> dict:
     def rhs(t, y):
         return np.asarray(f(t, y))
 
+    # a sweep point: a 2 % heavier right wing, warm-started from the nominal orbit with a
+    # 2-period transient (as `wingbeat sweep --warm-start --transient 2`)
+    heavy = eqx.tree_at(
+        lambda m: m.wings[1].inertia_W, model, model.wings[1].inertia_W * 1.02
+    )  # fmt: skip
+    warm = dict(kw, transient_periods=2, fallback_periods=kw["transient_periods"])
+    periodic_steady_state(heavy, sol.state[0], **warm)  # compile
     t0 = time.perf_counter()
-    y_base, periods = _transient_to_steady(rhs, np.zeros(8), float(model.period), rtol)
-    base = time.perf_counter() - t0
+    sol_w = periodic_steady_state(heavy, sol.state[0], **warm)
+    ours_warm = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if quick:  # 20 periods timed, scaled to the 1599 periods measured in a full run
+        y_base = np.zeros(8)
+        for _ in range(20):
+            y_base = solve_ivp(rhs, (0.0, float(model.period)), y_base, rtol=rtol,
+                               atol=rtol * 1e-3).y[:, -1]  # fmt: skip
+        periods = 1599
+        base = (time.perf_counter() - t0) / 20 * periods
+    else:
+        y_base, periods = _transient_to_steady(rhs, np.zeros(8), float(model.period), rtol)
+        base = time.perf_counter() - t0
     ref = sol.state[0]
     return {
         "ours_s": ours,
@@ -258,10 +281,17 @@ def bench_drag_parity_steady(quick: bool) -> dict:
         "ratio": base / ours,
         "compile_s": first - ours,
         "ours_batched_per_point_s": per_point_batched,
-        "baseline_periods": periods,
-        "max_rel_state_difference": float(
-            np.max(np.abs(y_base - ref) / np.maximum(np.abs(ref), 1e-3 * np.max(np.abs(ref))))
-        ),
+        "ours_warm_start_s": ours_warm,
+        "warm_start_iterations": sol_w.iterations,
+        "warm_start_converged": sol_w.success,
+        "baseline_periods": periods if not quick else "1599 (measured in a full run; scaled)",
+        "max_rel_state_difference": (
+            float(
+                np.max(np.abs(y_base - ref) / np.maximum(np.abs(ref), 1e-3 * np.max(np.abs(ref))))
+            )
+            if not quick
+            else None
+        ),  # fmt: skip
         "baseline_rhs": "the model's jitted vector field called by scipy (not hand-written numpy)",
         "target": ">= 100x faster, <= 50 ms per steady state after compilation",
     }
