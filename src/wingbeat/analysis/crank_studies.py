@@ -188,6 +188,10 @@ class GearStudyResult:
         )
 
 
+#: The reason recorded for a point of a batched crank study with no steady orbit.
+NO_STEADY_CYCLE = "no forward-turning steady cycle (stall or solver failure)"
+
+
 @eqx.filter_jit
 def _batched_metrics(model: CrankDrive, gear_ratios, voltages):
     def one(g, v):
@@ -215,7 +219,7 @@ def gear_study(model: CrankDrive, gear_ratios, voltages) -> GearStudyResult:
         lambda m: (m.gear_ratio, m.voltage), model, (jnp.asarray(1.0), jnp.asarray(1.0))
     )
     freq, tmax, smax, mu, ok = (np.asarray(x) for x in _batched_metrics(model, g, v))
-    reason = np.where(ok, "", "no forward-turning steady cycle (stall or solver failure)")
+    reason = np.where(ok, "", NO_STEADY_CYCLE)
     return GearStudyResult(
         np.asarray(g), np.asarray(v), freq, tmax, smax, mu, ok.astype(bool), reason
     )

@@ -13,12 +13,21 @@ from dataclasses import dataclass
 import matplotlib
 
 matplotlib.use("Agg")
+import equinox as eqx  # noqa: E402
+import jax  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.analysis.crank_orbit import PeriodicOrbit, Trajectory, periodic_orbit, simulate  # noqa: E402
+from wingbeat.analysis.crank_orbit import (  # noqa: E402
+    PeriodicOrbit,
+    Trajectory,
+    orbit_metrics,
+    periodic_orbit,
+    simulate,
+)
 from wingbeat.analysis.crank_studies import (  # noqa: E402
+    NO_STEADY_CYCLE,
     AeroTorqueCycle,
     GearStudyResult,
     PhasePortraitGrid,
@@ -292,30 +301,16 @@ def _sweep_model(resolved: ResolvedCrankDrive):
     return arrays_as_leaves(build_crank_drive(resolved))
 
 
+@eqx.filter_jit
 def _sweep_evaluate(dyn, static):
     """Batched steady orbits of stacked crank drives (autonomous: period solved for)."""
-    return _sweep_batch(dyn, static)
 
+    def one(d):
+        freq, tmax, smax, mu, ok = orbit_metrics(eqx.combine(d, static))
+        return {"frequency": freq, "max_motor_torque": tmax, "max_motor_speed": smax,
+                "max_floquet_multiplier": mu}, ok  # fmt: skip
 
-def _make_sweep_batch():
-    import equinox as eqx
-    import jax
-
-    from wingbeat.analysis.crank_orbit import orbit_metrics
-
-    @eqx.filter_jit
-    def batch(dyn, static):
-        def one(d):
-            freq, tmax, smax, mu, ok = orbit_metrics(eqx.combine(d, static))
-            return {"frequency": freq, "max_motor_torque": tmax, "max_motor_speed": smax,
-                    "max_floquet_multiplier": mu}, ok  # fmt: skip
-
-        return jax.vmap(one)(dyn)
-
-    return batch
-
-
-_sweep_batch = _make_sweep_batch()
+    return jax.vmap(one)(dyn)
 
 
 def _sweep_point():
@@ -325,7 +320,7 @@ def _sweep_point():
              "max_floquet_multiplier": "1"}  # fmt: skip
     return PointProtocol(
         build=_sweep_model, y_guess=None, metrics=None, units=units, evaluate=_sweep_evaluate,
-        failure="no forward-turning steady cycle (stall or solver failure)",
+        failure=NO_STEADY_CYCLE,
     )  # fmt: skip
 
 
