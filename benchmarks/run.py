@@ -315,8 +315,8 @@ def _mc_run(n: int, workers: int, chunk: int, transient: int, out_dir) -> dict:
 
     from distributed import Client, LocalCluster
 
-    from wingbeat.analysis.sweep import SweepSpec, parse_sample, run_sweep
     from wingbeat.cases import CASES
+    from wingbeat.studies.sweep import SweepSpec, parse_sample, run_sweep
 
     design = tomllib.loads(CASES["drag-parity"].design_path.read_text())
     spec = SweepSpec(samples=(parse_sample(MC_SAMPLE),), n_samples=n, seed=1, chunk=chunk,

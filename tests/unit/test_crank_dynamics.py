@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 
 from wingbeat.actuators.dc_motor import DCMotor
 from wingbeat.aero.quasi_steady import RHO_AIR, RectangularWingAero
-from wingbeat.analysis.crank_orbit import periodic_orbit, simulate
+from wingbeat.analysis.crank_orbit import crank_steady_state, simulate
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.mechanisms.crank_slider import CrankSlider
 
@@ -114,7 +114,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def orbit(model):
-    return periodic_orbit(model)
+    return crank_steady_state(model)
 
 
 @pytest.fixture(scope="module")
@@ -198,7 +198,7 @@ def test_power_balance_along_simulated_trajectory(transient):
 # ---- steady cycle -------------------------------------------------------------------
 def test_cycle_energy_balance(orbit):
     o = orbit
-    assert o.converged
+    assert o.success
     wd = o.theta_dot
     p_in = VOLTAGE * o.current
     losses = o.current**2 * R_M + B_M * o.motor_speed**2 + N_W * o.aero_torque * o.phi_dot
@@ -221,7 +221,7 @@ def test_cycle_energy_balance(orbit):
 
 def test_orbit_converged_stable_thirty_degrees(orbit):
     o = orbit
-    assert o.converged and o.message == "converged"
+    assert o.success and o.message == "converged"
     assert o.residual < 1e-6
     assert o.stable and 0.0 < o.floquet_multiplier < 1.0
     assert math.isfinite(o.frequency) and o.frequency == pytest.approx(1.0 / o.period)
@@ -321,8 +321,8 @@ def test_orbit_failure_is_reported_not_raised():
     # v = 0: no drive torque, the only steady state is rest, so no forward-turning
     # cycle exists. (A chord of 1e8 m also fails, but only by exhausting max_steps.)
     m = _arrays(build_model(voltage=0.0))
-    o = periodic_orbit(m)
-    assert o.converged is False
+    o = crank_steady_state(m)
+    assert o.success is False
     assert isinstance(o.message, str) and o.message and o.message != "converged"
     assert math.isnan(o.frequency) and math.isnan(o.period)
     assert np.all(np.isnan(o.theta_dot))
@@ -332,8 +332,8 @@ def test_slow_orbit_is_reported_stable():
     # At 0.01 V the cycle takes ~221 s while perturbations decay on D/(N_g²k²/R) ≈ 11 ms,
     # so μ = exp ∮ (∂Q/∂θ̇)/(D θ̇) dθ underflows to 0; every forward cycle of this model
     # has 0 < μ < 1 because ∂Q/∂θ̇ < 0 everywhere (see floquet_closed_form).
-    o = periodic_orbit(_arrays(build_model(voltage=0.01)))
-    assert o.converged
+    o = crank_steady_state(_arrays(build_model(voltage=0.01)))
+    assert o.success
     assert floquet_closed_form(o.crank_angle, o.theta_dot) < 1e-100
     assert o.stable
 

@@ -38,12 +38,12 @@ from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import whitney_wood2010
 from wingbeat.aero.correlated import RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.quasi_steady import RHO_AIR
-from wingbeat.analysis.flapping_cycle import flapping_cycle
 from wingbeat.analysis.periodic import PeriodicSolution, arrays_as_leaves, simulate
 from wingbeat.dynamics.flapping import FlappingSystem, SinusoidalVoltage, Wing
 from wingbeat.dynamics.hybrid import CorrelatedFlappingSystem, HybridKinematics
 from wingbeat.geometry import Rectangular
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission, finio_eq1
+from wingbeat.studies.flapping_cycle import flapping_cycle
 
 UM = 1e-6
 LINKS = dict(L1=400 * UM, L2=300 * UM, L3=300 * UM, L4=450 * UM)  # the paper's

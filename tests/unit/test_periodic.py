@@ -13,8 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wingbeat.analysis.calibration import calibrate
 from wingbeat.analysis.periodic import periodic_steady_state, simulate
+from wingbeat.studies.calibration import calibrate
 
 
 class Oscillator(eqx.Module):

@@ -15,11 +15,11 @@ import pytest
 import xarray as xr
 
 from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state
-from wingbeat.analysis.sweep import SweepSpec, apply_values, parse_grid, parse_sample, run_sweep
 from wingbeat.cases import CASES
 from wingbeat.design.hybrid_actuator import build_correlated_system
 from wingbeat.design.load import validate
 from wingbeat.errors import DesignError
+from wingbeat.studies.sweep import SweepSpec, apply_values, parse_grid, parse_sample, run_sweep
 
 DESIGN = tomllib.loads(CASES["hybrid-actuator"].design_path.read_text())
 CHUNK = 2
@@ -212,7 +212,7 @@ def test_crank_drive_sweep_equals_single_orbits(tmp_path):
     """Crank drives (autonomous, period solved for) sweep through their own batched orbit
     solver: the points equal single `periodic_orbit` solves, a crank longer than the rod
     is a failed point with the reason, and the forced-system options are refused."""
-    from wingbeat.analysis.crank_orbit import periodic_orbit
+    from wingbeat.analysis.crank_orbit import crank_steady_state
     from wingbeat.design.load import build_crank_drive
 
     design = tomllib.loads(CASES["apparatus"].design_path.read_text())
@@ -222,8 +222,8 @@ def test_crank_drive_sweep_equals_single_orbits(tmp_path):
     np.testing.assert_array_equal(ds["success"].values.astype(bool), [[True, False]] * 2)
     assert all("cannot assemble" in r or "rod" in r for r in ds["reason"].values[:, 1])
     for i, v in enumerate((12.0, 24.0)):
-        o = periodic_orbit(build_crank_drive(validate(design, "x"), voltage=v))
-        assert o.converged
+        o = crank_steady_state(build_crank_drive(validate(design, "x"), voltage=v))
+        assert o.success
         np.testing.assert_allclose(ds["frequency"].values[i, 0], o.frequency, rtol=1e-8)
         # a sampled maximum: 361 crank angles in the sweep, the orbit's own samples here
         np.testing.assert_allclose(ds["max_motor_torque"].values[i, 0], o.max_motor_torque,

@@ -5,7 +5,7 @@ in the result instead of raising:
 
 - :func:`simulate` — time-domain integration from an initial state (diffrax,
   Tsit5, the paper's tolerance 1e-9 by default).
-- :func:`periodic_orbit` — the steady flapping cycle at constant voltage. The
+- :func:`crank_steady_state` — the steady flapping cycle at constant voltage. The
   system is autonomous with unknown period and the crank advances 2π per cycle.
   A few crank turns of transient in the crank-angle domain (``dt/dθ = 1/θ̇``, the
   return map ``θ̇(θ0) → θ̇(θ0 + 2π)``) give the warm start and the period guess;
@@ -32,6 +32,7 @@ import optimistix as optx
 import xarray as xr
 
 from wingbeat.analysis.periodic import periodic_orbit_arrays
+from wingbeat.analysis.results import COMPLETED, CONVERGED, Status
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.errors import WingbeatError
 
@@ -42,7 +43,7 @@ DEFAULT_TOL = 1e-9
 # results
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(Status):
     """Time history of a crank-drive simulation (SI units; arrays of shape (n,)).
 
     Attributes
@@ -72,12 +73,12 @@ class Trajectory:
 
 
 @dataclass(frozen=True)
-class PeriodicOrbit:
+class PeriodicOrbit(Status):
     """Steady flapping cycle of a crank drive, sampled uniformly in crank angle.
 
     Attributes
     ----------
-    converged : bool
+    success : bool
         Newton converged to a forward-turning cycle.
     message : str
         Reason for failure, or "converged".
@@ -94,7 +95,7 @@ class PeriodicOrbit:
         Samples over one cycle [rad, s, rad/s, rad, rad/s, rad/s², A, N m, rad/s, N m].
     """
 
-    converged: bool
+    success: bool
     message: str
     period: float
     residual: float
@@ -119,7 +120,7 @@ class PeriodicOrbit:
     @property
     def frequency(self) -> float:
         """Flapping frequency 1/period [Hz]."""
-        return 1.0 / self.period if self.converged else float("nan")
+        return 1.0 / self.period if self.success else float("nan")
 
     @property
     def stroke_amplitude(self) -> float:
@@ -153,7 +154,7 @@ class PeriodicOrbit:
     def to_xarray(self) -> xr.Dataset:
         """Dataset over ``crank_angle`` with the orbit, period and solver report as attributes."""
         attrs = {
-            "converged": int(self.converged),
+            **self.status_attrs(),
             "message": self.message,
             "period_s": self.period,
             "residual": self.residual,
@@ -266,7 +267,7 @@ def simulate(
         theta=theta,
         theta_dot=theta_dot,
         success=ok,
-        message="success" if ok else "integration failed (step size or step count limit)",
+        message=COMPLETED if ok else "integration failed (step size or step count limit)",
         **sig,
     )
 
@@ -390,7 +391,7 @@ def _sample_orbit(model, omega, theta0, thetas, rtol, atol):
     return sol.ys
 
 
-def periodic_orbit(
+def crank_steady_state(
     model: CrankDrive,
     n_samples: int = 721,
     theta0: float = 0.0,
@@ -419,7 +420,7 @@ def periodic_orbit(
     Returns
     -------
     PeriodicOrbit
-        ``converged=False`` with a reason if the crank stalls, the integrator fails or
+        ``success=False`` with a reason if the crank stalls, the integrator fails or
         Newton does not converge (no exception is raised for numerical failure).
     """
     thetas = jnp.linspace(theta0, theta0 + 2 * np.pi, int(n_samples))
@@ -433,8 +434,8 @@ def periodic_orbit(
             model, float(theta0), rtol, atol, int(warm_turns), int(max_newton)
         )
         omega, period, rel_res, mu = (float(x) for x in (omega, period, rel_res, mu))
-    converged = bool(ok) and np.isfinite(period) and omega > 0
-    if not converged:
+    success = bool(ok) and np.isfinite(period) and omega > 0
+    if not success:
         if early:
             msg = "no forward-turning cycle: the motor's no-load speed at this voltage is not positive"
         elif not np.isfinite(omega) or not np.isfinite(rel_res):
@@ -450,7 +451,7 @@ def periodic_orbit(
             msg = f"Newton did not converge (scaled residual {rel_res:.3g})"
         nan = np.full(int(n_samples), np.nan)
         return PeriodicOrbit(
-            converged=False, message=msg, period=float("nan"), residual=rel_res,
+            success=False, message=msg, period=float("nan"), residual=rel_res,
             iterations=int(iters), floquet_multiplier=mu, crank_angle=np.asarray(thetas),
             time=nan, theta_dot=nan, phi=nan, phi_dot=nan, phi_ddot=nan, current=nan, motor_torque=nan,
             motor_speed=nan, aero_torque=nan,
@@ -459,8 +460,8 @@ def periodic_orbit(
     time, theta_dot = zs[:, 0], zs[:, 1]
     sig = {k: np.asarray(v) for k, v in _signals(model, thetas, theta_dot).items()}
     return PeriodicOrbit(
-        converged=True,
-        message="converged",
+        success=True,
+        message=CONVERGED,
         period=period,
         residual=rel_res,
         iterations=int(iters),

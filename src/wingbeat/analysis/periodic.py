@@ -34,6 +34,8 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from wingbeat.analysis.results import COMPLETED, Status
+
 __all__ = [
     "PeriodicSolution",
     "arrays_as_leaves",
@@ -63,7 +65,7 @@ def arrays_as_leaves(model):
 
 
 @dataclass(frozen=True)
-class Simulation:
+class Simulation(Status):
     """Sampled trajectory: ``time`` (n,) [s], ``state`` (n, m) [SI], ``success``, ``message``."""
 
     time: np.ndarray
@@ -73,7 +75,7 @@ class Simulation:
 
 
 @dataclass(frozen=True)
-class PeriodicSolution:
+class PeriodicSolution(Status):
     """A periodic steady state.
 
     Attributes
@@ -189,7 +191,7 @@ def simulate(
         time=np.asarray(ts),
         state=np.asarray(ys),
         success=ok,
-        message="" if ok else "integration failed (step limit or non-finite state)",
+        message=COMPLETED if ok else "integration failed (step limit or non-finite state)",
     )
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wingbeat.mechanisms.crank_slider import CrankSlider
-from wingbeat.reports.crank_drive import CrankDriveRun
+from wingbeat.studies.crank_drive import CrankDriveRun
 
 PAPER = {
     "stroke_amplitude_deg": 30.0,
@@ -52,7 +52,7 @@ def comparison(run: CrankDriveRun) -> list[Row]:
     res = run.resolved
     d = res.design
     rows = []
-    amp = np.degrees(o.stroke_amplitude) if o.converged else float("nan")
+    amp = np.degrees(o.stroke_amplitude) if o.success else float("nan")
     rows.append(
         Row("stroke amplitude, l0/a = 2, R/a = 1/√3", "±30", f"±{amp:.3f}", "deg",
             _close(amp, 30.0, 1e-6), "steady state at 24 V")

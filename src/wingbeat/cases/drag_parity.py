@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wingbeat.analysis.flapping_cycle import ROLL, YAW
 from wingbeat.cases.apparatus import Row
-from wingbeat.reports.drag_parity import DragParityRun, yaw_reduction_pct
+from wingbeat.studies.drag_parity import DragParityRun, yaw_reduction_pct
+from wingbeat.studies.flapping_cycle import ROLL, YAW
 
 PAPER = {
     "stroke_pp_deg_uncut": 100.0,  # "over ≈100° peak to peak"
@@ -131,20 +131,20 @@ def calibrate(resolved=None, params0=None, verbose=True):
 
     Solves (mean over the two wings) stroke peak to peak = 100° and rotation amplitude
     = 60° for (hinge stiffness [N m/rad], crank length [m]) by Newton's method with
-    autodiff Jacobians (:func:`wingbeat.analysis.calibration.calibrate`). Everything
+    autodiff Jacobians (:func:`wingbeat.studies.calibration.calibrate`). Everything
     else comes from the case file. Prints the TOML lines to paste into
-    ``drag_parity.toml``; returns the :class:`~wingbeat.analysis.calibration.Calibration`.
+    ``drag_parity.toml``; returns the :class:`~wingbeat.studies.calibration.Calibration`.
     Takes a few minutes (``wingbeat calibrate drag-parity``).
     """
     import equinox as eqx
     import jax.numpy as jnp
 
-    from wingbeat.analysis.calibration import calibrate as _calibrate
-    from wingbeat.analysis.flapping_cycle import cycle_metrics
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
     from wingbeat.design.drag_parity import build_flapping_system
     from wingbeat.design.load import load_design
+    from wingbeat.studies.calibration import calibrate as _calibrate
+    from wingbeat.studies.flapping_cycle import cycle_metrics
 
     if resolved is None:
         resolved = load_design(CASES["drag-parity"].design_path)

@@ -13,8 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from wingbeat.cases.apparatus import Row
-from wingbeat.reports.hybrid_actuator import (
-    MN_MM,
+from wingbeat.studies.hybrid_actuator import (
     HybridRun,
     amplitude_difference,
     delta2_key,
@@ -23,6 +22,8 @@ from wingbeat.reports.hybrid_actuator import (
     yaw_acceleration,
     yaw_torque,
 )
+
+MN_MM = 1e6  # N m -> mN mm
 
 PAPER = {
     "L1_um": 400.0,
@@ -132,20 +133,20 @@ def calibrate(resolved=None, params0=None, verbose=True):
     Solves (δ2 = 0, correlated-rotation model) "peak of the mean stroke amplitude at
     30 Hz" — the vertex of the parabola through the amplitudes at 28, 30 and 32 Hz —
     and "δ1 amplitude 300 µm at 30 Hz" for (marker mass [kg], force amplitude [N]) with
-    :func:`wingbeat.analysis.calibration.calibrate_multi`. Everything else comes from
+    :func:`wingbeat.studies.calibration.calibrate_multi`. Everything else comes from
     the case file. Prints the TOML lines to paste into ``hybrid_actuator.toml``; returns
-    the :class:`~wingbeat.analysis.calibration.Calibration`. About 5 minutes on 2 cores
+    the :class:`~wingbeat.studies.calibration.Calibration`. About 5 minutes on 2 cores
     (``wingbeat calibrate hybrid-actuator``).
     """
     import equinox as eqx
     import jax.numpy as jnp
 
-    from wingbeat.analysis.calibration import calibrate_multi
-    from wingbeat.analysis.flapping_cycle import cycle_metrics
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
     from wingbeat.design.hybrid_actuator import build_correlated_system, stroke_inertia
     from wingbeat.design.load import load_design
+    from wingbeat.studies.calibration import calibrate_multi
+    from wingbeat.studies.flapping_cycle import cycle_metrics
 
     if resolved is None:
         resolved = load_design(CASES["hybrid-actuator"].design_path)

@@ -96,12 +96,15 @@ def run_cmd(
     except WingbeatError as exc:
         raise _fail(exc) from None
 
+    from wingbeat.reports import report_module
     from wingbeat.reports.io import write_outputs
+    from wingbeat.studies import study_module
 
-    report = _report_module(resolved.design.meta.kind)
+    kind = resolved.design.meta.kind
+    study, report = study_module(kind), report_module(kind)
     out_dir = out if out is not None else Path("wingbeat-out") / name
     with _err.status("running…") as status:
-        run = report.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
+        run = study.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
         summary = report.summary(run)
         rows = []
         if case is not None:
@@ -119,21 +122,6 @@ def run_cmd(
         _print_summary(summary, rows, out_dir, len(written))
     if not summary.get("converged", True):
         raise typer.Exit(code=1)
-
-
-def _report_module(kind: str):
-    """The reports module that runs designs of ``kind``."""
-    if kind == "drag-parity":
-        from wingbeat.reports import drag_parity
-
-        return drag_parity
-    if kind == "hybrid-actuator":
-        from wingbeat.reports import hybrid_actuator
-
-        return hybrid_actuator
-    from wingbeat.reports import crank_drive
-
-    return crank_drive
 
 
 @app.command("calibrate")
@@ -199,8 +187,8 @@ def sweep_cmd(
     ] = False,
 ) -> None:
     """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
-    from wingbeat.analysis.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
     from wingbeat.design.load import read_toml
+    from wingbeat.studies.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
 
     try:
         from wingbeat.cases import CASES

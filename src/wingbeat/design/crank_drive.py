@@ -7,11 +7,22 @@ the full key reference and ``wingbeat/cases/apparatus.toml`` for an example.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Literal
 
+import jax.numpy as jnp
 from pydantic import Field, model_validator
 
+from wingbeat.actuators.dc_motor import DCMotor
+from wingbeat.aero.coefficients import COEFFICIENT_MODELS
+from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
+from wingbeat.dynamics.crank_drive import CrankDrive
+from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.geometry import Rectangular
+from wingbeat.mechanisms.crank_slider import CrankSlider
+from wingbeat.mechanisms.gears import GearTrain
+from wingbeat.structures import Material, material
 
 
 class Meta(Strict):
@@ -153,3 +164,126 @@ class CrankDriveDesign(Strict):
     crank: CrankTable = CrankTable()
     studies: Studies = Studies()
     notes: dict[str, str] = Field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ResolvedCrankDrive:
+    """A validated crank-drive design with its derived objects (all SI).
+
+    Attributes
+    ----------
+    design : CrankDriveDesign
+        The validated tables.
+    gear_train : GearTrain
+    material : Material
+        Wing-sheet material.
+    mechanism : CrankSlider
+    source : str
+        Where the design came from (path or case name).
+    """
+
+    design: CrankDriveDesign
+    gear_train: GearTrain
+    material: Material
+    mechanism: CrankSlider
+    source: str
+
+    @property
+    def gear_ratio(self) -> float:
+        """Overall gear ratio N_g [-] from the gear topology."""
+        return self.gear_train.ratio
+
+    def describe(self) -> str:
+        """One-line description for ``wingbeat check``."""
+        return f"gear ratio {self.gear_ratio:g}, {self.design.operating.voltage:g} V"
+
+
+def resolve(design: CrankDriveDesign, source: str) -> ResolvedCrankDrive:
+    """Build the gear train, material and crank-slider (AssemblyError if it cannot assemble)."""
+    gear_train = GearTrain.from_dict(design.gear_train, key="gear_train")
+    try:
+        mat = material(design.wing.material)
+    except DesignError as err:
+        raise DesignError("wing.material", err.value, err.problem, err.allowed) from None
+    try:
+        mech = CrankSlider(
+            a=design.mechanism.a,
+            crank_radius=design.mechanism.crank_radius,
+            rod_length=design.mechanism.rod_length,
+            h0=design.mechanism.h0,
+        )
+    except AssemblyError as err:
+        raise AssemblyError(f"mechanism.rod_length: {err}") from None
+    return ResolvedCrankDrive(design, gear_train, mat, mech, source)
+
+
+def wing_planform(resolved: ResolvedCrankDrive) -> Rectangular:
+    """The wing planform of a crank-drive design (root on the stroke axis)."""
+    w = resolved.design.wing
+    return Rectangular(span=w.span, chord=w.chord)
+
+
+def wing_inertia(resolved: ResolvedCrankDrive) -> float:
+    """One wing's inertia about its stroke axis (y_W through the root) [kg m²].
+
+    The sheet's own inertia (areal density = material density × thickness, or
+    the given ``wing.mass`` spread uniformly) plus ``wing.extra_inertia``.
+    """
+    w = resolved.design.wing
+    plan = wing_planform(resolved)
+    if w.mass is not None:
+        props = plan.mass_properties(mass=w.mass, thickness=w.thickness)
+    else:
+        props = plan.mass_properties(
+            areal_density=resolved.material.density * w.thickness, thickness=w.thickness
+        )
+    return props.about_axis([0.0, 1.0, 0.0]) + w.extra_inertia
+
+
+def build_crank_drive(
+    resolved: ResolvedCrankDrive,
+    gear_ratio: float | None = None,
+    voltage: float | None = None,
+    free_stream: float | None = None,
+) -> CrankDrive:
+    """Numerical model of a resolved design; optional overrides for trade studies.
+
+    Parameters
+    ----------
+    resolved : ResolvedCrankDrive
+    gear_ratio : float, optional
+        N_g [-] instead of the gear train's.
+    voltage : float, optional
+        Motor voltage [V] instead of ``operating.voltage``.
+    free_stream : float, optional
+        In-plane free stream [m/s] instead of ``aero.free_stream``.
+    """
+    d = resolved.design
+    v_inf = d.aero.free_stream if free_stream is None else free_stream
+    if d.aero.method == "closed-form":
+        aero = RectangularWingAero(
+            span=d.wing.span,
+            chord=d.wing.chord,
+            a_N=d.aero.a_N,
+            v_inf=v_inf,
+            rho=d.aero.air_density,
+        )
+    else:
+        r, c, w = wing_planform(resolved).span_nodes(d.aero.strips)
+        coeffs = COEFFICIENT_MODELS[d.aero.coefficients]
+        coeffs = coeffs(a_N=d.aero.a_N) if d.aero.coefficients == "normal-sine" else coeffs()
+        aero = StripWingAero(
+            r=jnp.asarray(r), c=jnp.asarray(c), w=jnp.asarray(w), coefficients=coeffs,
+            v_inf=v_inf, rho=d.aero.air_density,
+        )  # fmt: skip
+    m = d.motor
+    return CrankDrive(
+        mechanism=resolved.mechanism,
+        motor=DCMotor(m.torque_constant, m.resistance, m.rotor_inertia, m.viscous_friction),
+        gear_ratio=resolved.gear_ratio if gear_ratio is None else gear_ratio,
+        wing_inertia=wing_inertia(resolved),
+        aero=aero,
+        voltage=d.operating.voltage if voltage is None else voltage,
+        crank_inertia=d.crank.inertia,
+        n_wings=d.wing.count,
+    )

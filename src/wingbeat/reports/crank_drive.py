@@ -1,97 +1,27 @@
-"""Run every study of a crank-drive design and turn the results into reports.
+"""Reports of a crank-drive run: the JSON-able summary, figures and netCDF datasets.
 
-:func:`run_crank_drive` calls the library's solvers and returns a frozen
-:class:`CrankDriveRun`; :func:`summary` makes the JSON-able summary (display
-units: deg, Hz, mN m, rpm, MPa), :func:`figures` the matplotlib figures and
-:func:`datasets` the xarray datasets written to netCDF. No physics lives here.
+Everything here reads a :class:`~wingbeat.studies.crank_drive.CrankDriveRun` (made by
+:func:`wingbeat.studies.crank_drive.run`); nothing here calls a solver. Display units:
+deg, Hz, mN·m, rpm, MPa.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import matplotlib
 
 matplotlib.use("Agg")
-import equinox as eqx  # noqa: E402
-import jax  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.analysis.crank_orbit import (  # noqa: E402
-    PeriodicOrbit,
-    Trajectory,
-    orbit_metrics,
-    periodic_orbit,
-    simulate,
-)
-from wingbeat.analysis.crank_studies import (  # noqa: E402
-    NO_STEADY_CYCLE,
+from wingbeat.analysis.crank_orbit import PeriodicOrbit, Trajectory  # noqa: E402
+from wingbeat.studies.crank_drive import CrankDriveRun  # noqa: E402
+from wingbeat.studies.crank_studies import (  # noqa: E402
     AeroTorqueCycle,
-    GearStudyResult,
     PhasePortraitGrid,
-    aero_torque_cycle,
-    gear_study,
-    phase_portrait_grid,
 )
-from wingbeat.design.load import ResolvedCrankDrive, build_crank_drive  # noqa: E402
-from wingbeat.structures import WingStrength, wing_root_strength  # noqa: E402
 
 RPM = 60.0 / (2.0 * np.pi)
-
-
-@dataclass(frozen=True)
-class CrankDriveRun:
-    """All results of one crank-drive run (SI inside each result)."""
-
-    resolved: ResolvedCrankDrive
-    orbit: PeriodicOrbit
-    transient: Trajectory | None
-    gears: GearStudyResult | None
-    portraits: PhasePortraitGrid | None
-    aero_cycle: AeroTorqueCycle | None
-    strength: WingStrength | None
-
-
-def run_crank_drive(resolved: ResolvedCrankDrive, progress=None) -> CrankDriveRun:
-    """Steady state at the operating point plus every study the design asks for.
-
-    Parameters
-    ----------
-    resolved : ResolvedCrankDrive
-    progress : callable(str) or None
-        Called with a short description before each step (for a CLI status line).
-    """
-    say = progress or (lambda _msg: None)
-    d = resolved.design
-    model = build_crank_drive(resolved)
-    say("periodic steady state")
-    orbit = periodic_orbit(model)
-    st = d.studies
-    transient = portraits = gears = cycle = strength = None
-    if st.transient is not None:
-        say("start-up transient")
-        transient = simulate(model, st.transient.duration)
-    if st.phase_portraits is not None:
-        say("phase-portrait grid")
-        pp = st.phase_portraits
-        portraits = phase_portrait_grid(pp.rod_ratios, pp.crank_ratios, pp.smoothness_limit)
-    if st.gear_ratio is not None:
-        say("gear-ratio study")
-        gears = gear_study(model, st.gear_ratio.ratios, st.gear_ratio.voltages)
-    if st.aero_torque is not None:
-        say("aerodynamic torque cycle")
-        cycle = aero_torque_cycle(model, st.aero_torque.flap_frequency, st.aero_torque.free_streams)
-    if st.strength is not None and orbit.converged:
-        strength = wing_root_strength(
-            orbit.max_root_moment(model.wing_inertia), d.wing.chord, d.wing.thickness, resolved.material,
-            st.strength.required_safety_factor,
-        )  # fmt: skip
-    return CrankDriveRun(resolved, orbit, transient, gears, portraits, cycle, strength)
-
-
-run = run_crank_drive  # the name the CLI dispatches to
 
 
 def _f(x, nd=4):
@@ -105,18 +35,18 @@ def summary(run: CrankDriveRun) -> dict:
     out = {
         "case": d.meta.name,
         "source": run.resolved.source,
-        "converged": o.converged,
+        "converged": o.success,
         "message": o.message,
         "voltage_V": _f(d.operating.voltage),
         "gear_ratio": _f(run.resolved.gear_ratio, 6),
-        "stroke_amplitude_deg": _f(np.degrees(o.stroke_amplitude) if o.converged else np.nan),
+        "stroke_amplitude_deg": _f(np.degrees(o.stroke_amplitude) if o.success else np.nan),
         "flap_frequency_hz": _f(o.frequency),
-        "max_motor_torque_mN_m": _f(o.max_motor_torque * 1e3 if o.converged else np.nan),
-        "max_motor_speed_rpm": _f(o.max_motor_speed * RPM if o.converged else np.nan, 1),
-        "max_current_A": _f(np.max(np.abs(o.current)) if o.converged else np.nan),
-        "max_aero_torque_mN_m": _f(o.max_aero_torque * 1e3 if o.converged else np.nan),
+        "max_motor_torque_mN_m": _f(o.max_motor_torque * 1e3 if o.success else np.nan),
+        "max_motor_speed_rpm": _f(o.max_motor_speed * RPM if o.success else np.nan, 1),
+        "max_current_A": _f(np.max(np.abs(o.current)) if o.success else np.nan),
+        "max_aero_torque_mN_m": _f(o.max_aero_torque * 1e3 if o.success else np.nan),
         "floquet_multiplier": _f(o.floquet_multiplier, 8),
-        "stable": o.stable if o.converged else None,
+        "stable": o.stable if o.success else None,
     }
     if run.gears is not None:
         g = d.studies.gear_ratio
@@ -181,7 +111,7 @@ def _version() -> str:
 def figures(run: CrankDriveRun) -> dict[str, plt.Figure]:
     """Paper-style figures keyed by file stem (PNG names)."""
     figs = {}
-    if run.orbit.converged:
+    if run.orbit.success:
         figs["steady_cycle"] = _fig_cycle(run.orbit)
     if run.transient is not None:
         figs["transient_phi"] = _fig_transient(run.transient)
@@ -290,40 +220,3 @@ def _fig_aero(c: AeroTorqueCycle):
         f"Aerodynamic torque over one cycle at {c.flap_frequency:g} Hz (cf. paper Fig. 11)"
     )
     return fig
-
-
-# ----------------------------------------------------------------------------------------
-# sweep point (wingbeat sweep)
-# ----------------------------------------------------------------------------------------
-def _sweep_model(resolved: ResolvedCrankDrive):
-    from wingbeat.analysis.periodic import arrays_as_leaves
-
-    return arrays_as_leaves(build_crank_drive(resolved))
-
-
-@eqx.filter_jit
-def _sweep_evaluate(dyn, static):
-    """Batched steady orbits of stacked crank drives (autonomous: period solved for)."""
-
-    def one(d):
-        freq, tmax, smax, mu, ok = orbit_metrics(eqx.combine(d, static))
-        return {"frequency": freq, "max_motor_torque": tmax, "max_motor_speed": smax,
-                "max_floquet_multiplier": mu}, ok  # fmt: skip
-
-    return jax.vmap(one)(dyn)
-
-
-def _sweep_point():
-    from wingbeat.analysis.sweep import PointProtocol
-
-    units = {"frequency": "Hz", "max_motor_torque": "N m", "max_motor_speed": "rad/s",
-             "max_floquet_multiplier": "1"}  # fmt: skip
-    return PointProtocol(
-        build=_sweep_model, y_guess=None, metrics=None, units=units, evaluate=_sweep_evaluate,
-        failure=NO_STEADY_CYCLE,
-    )  # fmt: skip
-
-
-SWEEP_POINT = _sweep_point()
-"""How ``wingbeat sweep`` evaluates a crank-drive design: the steady orbit at the
-operating voltage (flapping frequency, motor torque and speed peaks, Floquet multiplier)."""

@@ -301,23 +301,16 @@ class PointProtocol:
 
 
 def point_protocol(kind: str) -> PointProtocol:
-    """The :class:`PointProtocol` of a design kind (DesignError if it cannot be swept yet)."""
-    if kind == "hybrid-actuator":
-        from wingbeat.reports.hybrid_actuator import SWEEP_POINT
+    """The :class:`PointProtocol` of a design kind (its study module's ``SWEEP_POINT``).
 
-        return SWEEP_POINT
-    if kind == "drag-parity":
-        from wingbeat.reports.drag_parity import SWEEP_POINT
+    Raises DesignError naming ``meta.kind`` if the kind is unknown or cannot be swept.
+    """
+    from wingbeat.studies import study_module
 
-        return SWEEP_POINT
-    if kind == "crank-drive":
-        from wingbeat.reports.crank_drive import SWEEP_POINT
-
-        return SWEEP_POINT
-    raise DesignError(
-        "meta.kind", kind, "sweeps are not available for this design kind",
-        "hybrid-actuator, drag-parity or crank-drive",
-    )  # fmt: skip
+    proto = getattr(study_module(kind), "SWEEP_POINT", None)
+    if proto is None:
+        raise DesignError("meta.kind", kind, "sweeps are not available for this design kind")
+    return proto
 
 
 def _solver_kwargs(proto: PointProtocol, resolved, spec: SweepSpec) -> dict:

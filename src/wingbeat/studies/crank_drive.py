@@ -1,0 +1,122 @@
+"""The studies of a crank-drive design: the steady state at the operating point plus
+every trade study the design asks for, and the sweep point of ``wingbeat sweep``.
+
+:func:`run` calls the solvers and returns a frozen :class:`CrankDriveRun`;
+:mod:`wingbeat.reports.crank_drive` turns it into tables, figures and files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import equinox as eqx
+import jax
+
+from wingbeat.analysis.crank_orbit import (
+    PeriodicOrbit,
+    Trajectory,
+    crank_steady_state,
+    orbit_metrics,
+    simulate,
+)
+from wingbeat.design.load import ResolvedCrankDrive, build_crank_drive
+from wingbeat.structures import WingStrength, wing_root_strength
+from wingbeat.studies.crank_studies import (
+    NO_STEADY_CYCLE,
+    AeroTorqueCycle,
+    GearStudyResult,
+    PhasePortraitGrid,
+    aero_torque_cycle,
+    gear_study,
+    phase_portrait_grid,
+)
+
+
+@dataclass(frozen=True)
+class CrankDriveRun:
+    """All results of one crank-drive run (SI inside each result)."""
+
+    resolved: ResolvedCrankDrive
+    orbit: PeriodicOrbit
+    transient: Trajectory | None
+    gears: GearStudyResult | None
+    portraits: PhasePortraitGrid | None
+    aero_cycle: AeroTorqueCycle | None
+    strength: WingStrength | None
+
+
+def run_crank_drive(resolved: ResolvedCrankDrive, progress=None) -> CrankDriveRun:
+    """Steady state at the operating point plus every study the design asks for.
+
+    Parameters
+    ----------
+    resolved : ResolvedCrankDrive
+    progress : callable(str) or None
+        Called with a short description before each step (for a CLI status line).
+    """
+    say = progress or (lambda _msg: None)
+    d = resolved.design
+    model = build_crank_drive(resolved)
+    say("periodic steady state")
+    orbit = crank_steady_state(model)
+    st = d.studies
+    transient = portraits = gears = cycle = strength = None
+    if st.transient is not None:
+        say("start-up transient")
+        transient = simulate(model, st.transient.duration)
+    if st.phase_portraits is not None:
+        say("phase-portrait grid")
+        pp = st.phase_portraits
+        portraits = phase_portrait_grid(pp.rod_ratios, pp.crank_ratios, pp.smoothness_limit)
+    if st.gear_ratio is not None:
+        say("gear-ratio study")
+        gears = gear_study(model, st.gear_ratio.ratios, st.gear_ratio.voltages)
+    if st.aero_torque is not None:
+        say("aerodynamic torque cycle")
+        cycle = aero_torque_cycle(model, st.aero_torque.flap_frequency, st.aero_torque.free_streams)
+    if st.strength is not None and orbit.success:
+        strength = wing_root_strength(
+            orbit.max_root_moment(model.wing_inertia), d.wing.chord, d.wing.thickness, resolved.material,
+            st.strength.required_safety_factor,
+        )  # fmt: skip
+    return CrankDriveRun(resolved, orbit, transient, gears, portraits, cycle, strength)
+
+
+run = run_crank_drive  # the name the CLI dispatches to
+
+
+# ----------------------------------------------------------------------------------------
+# sweep point (wingbeat sweep)
+# ----------------------------------------------------------------------------------------
+def _sweep_model(resolved: ResolvedCrankDrive):
+    from wingbeat.analysis.periodic import arrays_as_leaves
+
+    return arrays_as_leaves(build_crank_drive(resolved))
+
+
+@eqx.filter_jit
+def _sweep_evaluate(dyn, static):
+    """Batched steady orbits of stacked crank drives (autonomous: period solved for)."""
+
+    def one(d):
+        freq, tmax, smax, mu, ok = orbit_metrics(eqx.combine(d, static))
+        return {"frequency": freq, "max_motor_torque": tmax, "max_motor_speed": smax,
+                "max_floquet_multiplier": mu}, ok  # fmt: skip
+
+    return jax.vmap(one)(dyn)
+
+
+def _sweep_point():
+    from wingbeat.studies.sweep import PointProtocol
+
+    units = {"frequency": "Hz", "max_motor_torque": "N m", "max_motor_speed": "rad/s",
+             "max_floquet_multiplier": "1"}  # fmt: skip
+    return PointProtocol(
+        build=_sweep_model, y_guess=None, metrics=None, units=units, evaluate=_sweep_evaluate,
+        failure=NO_STEADY_CYCLE,
+    )  # fmt: skip
+
+
+SWEEP_POINT = _sweep_point()
+"""How ``wingbeat sweep`` evaluates a crank-drive design: the steady orbit at the
+operating voltage (flapping frequency, motor torque and speed peaks, Floquet multiplier)."""
