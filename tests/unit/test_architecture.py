@@ -99,8 +99,7 @@ def test_no_upward_import(module):
 
 def test_module_level_imports_have_no_cycle():
     edges = {
-        m: {t for t, _, top in deps if top and t in MODULES and t != m}
-        for m, deps in GRAPH.items()
+        m: {t for t, _, top in deps if top and t in MODULES and t != m} for m, deps in GRAPH.items()
     }
     # a package's __init__ importing its own submodules is not a cycle of modules
     state, stack, cycles = {}, [], []

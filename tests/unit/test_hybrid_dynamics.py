@@ -182,7 +182,7 @@ class TestStrokePlaneAero:
         [(0.0, 400.0, np.pi / 4), (0.7, 250.0, 1.1), (-0.9, -300.0, 0.6), (2.0, -150.0, np.pi / 2)],
     )
     def test_loads_equal_strip_integration(self, phi, phi_dot, alpha):
-        f, m = (np.asarray(v) for v in self.aero.loads(phi, phi_dot, alpha))
+        f, m = (np.asarray(v) for v in self.aero.loads_S(phi, phi_dot, alpha))
         f_ref, m_ref = strip_loads(phi, phi_dot, alpha)
         # midpoint rule on ∫r² and ∫r³: relative errors 1/(4n²) and 2/n² ≤ 1.3e-7 (n = 4000)
         np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-6 * np.linalg.norm(f_ref))
@@ -191,7 +191,7 @@ class TestStrokePlaneAero:
     @pytest.mark.parametrize("phi_dot", [300.0, -300.0, 42.0, -1e3])
     def test_drag_opposes_motion_lift_up_and_damping_is_moment_z(self, phi_dot):
         phi, alpha = 0.4, 0.9
-        f, m = (np.asarray(v) for v in self.aero.loads(phi, phi_dot, alpha))
+        f, m = (np.asarray(v) for v in self.aero.loads_S(phi, phi_dot, alpha))
         e_t = np.array([-np.sin(phi), np.cos(phi), 0.0])
         h = 0.5 * RHO_AIR * phi_dot**2
         assert np.sign(f @ e_t) == -np.sign(phi_dot)
@@ -207,8 +207,8 @@ class TestStrokePlaneAero:
         )
 
     def test_lift_is_even_in_phi_dot_drag_odd(self):
-        f1, m1 = (np.asarray(v) for v in self.aero.loads(0.3, 200.0, 0.8))
-        f2, m2 = (np.asarray(v) for v in self.aero.loads(0.3, -200.0, 0.8))
+        f1, m1 = (np.asarray(v) for v in self.aero.loads_S(0.3, 200.0, 0.8))
+        f2, m2 = (np.asarray(v) for v in self.aero.loads_S(0.3, -200.0, 0.8))
         assert f1[2] == pytest.approx(f2[2], rel=1e-15)
         np.testing.assert_allclose(f1[:2], -f2[:2], rtol=1e-15)
         assert m1[2] == pytest.approx(-m2[2], rel=1e-15)

@@ -62,7 +62,11 @@ def models():
     for name, p in PLANFORMS.items():
         lumped = LumpedPassiveAero(PassiveAeroIntegrals.from_planform(p))
         strip = StripPassiveAero(p)
-        out[name] = (eqx.filter_jit(lumped.loads), eqx.filter_jit(strip.loads), lumped)
+        out[name] = (
+            eqx.filter_jit(lumped.loads_from_omega),
+            eqx.filter_jit(strip.loads_from_omega),
+            lumped,
+        )
     return out
 
 
@@ -96,7 +100,9 @@ def test_strip_converges_to_lumped_with_different_nodes():
     lumped = LumpedPassiveAero(PassiveAeroIntegrals.from_planform(p, n=8))
     strip = StripPassiveAero(p, n_span=5, n_chord=4)
     for w in ([120.0, -800.0, 300.0], [-50.0, 10.0, -900.0], [700.0, 0.0, 0.0]):
-        assert_loads_close(lumped.loads(jnp.array(w)), strip.loads(jnp.array(w)), rtol=1e-12)
+        assert_loads_close(
+            lumped.loads_from_omega(jnp.array(w)), strip.loads_from_omega(jnp.array(w)), rtol=1e-12
+        )
 
 
 # ---- planform integrals ----------------------------------------------------------------
@@ -160,7 +166,7 @@ def test_translational_aero_power_is_dissipative(coeff):
     model, drag = COEFFS[coeff]
     g = PassiveAeroIntegrals.from_planform(PLANFORMS["rect_inner_hinge"])
     aero = LumpedPassiveAero(g, coefficients=model)
-    loads = jax.jit(aero.loads)
+    loads = jax.jit(aero.loads_from_omega)
     rng = np.random.default_rng(4)
     for phi_dot, psi in zip(rng.uniform(-1500, 1500, 24), rng.uniform(-1.5, 1.5, 24), strict=True):
         w = np.array([0.0, -phi_dot * np.cos(psi), phi_dot * np.sin(psi)])

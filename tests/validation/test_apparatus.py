@@ -125,3 +125,9 @@ def test_root_moment_includes_wing_inertia(run):
     assert s["root_moment_mN_m"] > s["aero_root_moment_mN_m"]
     # stress = 6 M / (c t^2)
     assert s["stress_MPa"] == pytest.approx(6 * expect * 1e-3 / (0.04 * 0.5e-3**2) / 1e6, rel=1e-3)
+
+
+def test_same_numbers_as_before_the_composable_refactor(run):
+    from before_values import assert_same_numbers
+
+    assert_same_numbers("apparatus", run[0])

@@ -126,3 +126,9 @@ def test_stroke_trends(summary):
 def test_baseline_locks_the_strokes(summary, trial):
     b = summary["trials"][trial]["baseline"]
     assert b["stroke_pp_deg_left"] == pytest.approx(b["stroke_pp_deg_right"], abs=0.02)
+
+
+def test_same_numbers_as_before_the_composable_refactor(summary):
+    from before_values import assert_same_numbers
+
+    assert_same_numbers("drag-parity", summary)

@@ -129,3 +129,9 @@ def test_outputs_written(summary):
     ds = xr.open_dataset(out / "sweep.nc", engine="h5netcdf")
     assert ds["stroke_pp"].shape == (21, 7, 2)
     assert int(ds["success"].sum()) == 21 * 7
+
+
+def test_same_numbers_as_before_the_composable_refactor(summary):
+    from before_values import assert_same_numbers
+
+    assert_same_numbers("hybrid-actuator", summary)

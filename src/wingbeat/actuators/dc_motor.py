@@ -76,3 +76,50 @@ class DCMotor(eqx.Module):
     def effective_damping(self):
         """Electrical plus viscous damping B_m + k_m²/R_m [N m s/rad], the bracket of eq. (7)."""
         return self.viscous_friction + self.torque_constant**2 / self.resistance
+
+
+class GearedMotor(eqx.Module):
+    """A :class:`DCMotor` behind a gear train of ratio ``N_g`` (motor speed / output speed).
+
+    The actuator protocol on the output coordinate θ [rad]: kinetic energy
+    ``½ N_g² J_m θ̇²``, no potential, generalised force ``N_g (k_m i − B_m N_g θ̇)``
+    with ``i = (v − k_m N_g θ̇)/R_m`` at supply voltage ``v`` [V].
+
+    Parameters
+    ----------
+    motor : DCMotor
+    gear_ratio : float
+        N_g [-], > 0.
+    """
+
+    motor: DCMotor
+    gear_ratio: float
+    has_inertia = True
+
+    def kinetic_energy(self, x, x_dot):
+        """Rotor kinetic energy reflected to the output shaft [J]."""
+        return 0.5 * self.gear_ratio**2 * self.motor.rotor_inertia * x_dot**2
+
+    def potential(self, x):
+        """No stored energy [J]."""
+        return 0.0 * x
+
+    def generalized_force(self, u, x, x_dot):
+        """Torque on the output shaft past friction [N m] at supply voltage ``u`` [V]."""
+        return self.gear_ratio * self.motor.shaft_torque(u, self.gear_ratio * x_dot)
+
+    def outputs(self, u, x, x_dot):
+        """Named quantities for reports: current [A], electromagnetic motor torque [N m],
+        motor speed [rad/s], electrical power in [W]."""
+        speed = self.gear_ratio * x_dot
+        i = self.motor.current(u, speed)
+        return {
+            "current": i,
+            "motor_torque": self.motor.electromagnetic_torque(u, speed),
+            "motor_speed": speed,
+            "electrical_power": u * i,
+        }
+
+    def speed_guess(self, u):
+        """Output speed with no load [rad/s] at supply voltage ``u`` (a start for solvers)."""
+        return self.motor.no_load_speed(u) / self.gear_ratio

@@ -222,6 +222,24 @@ class LinearPiezoActuator(eqx.Module):
         """Unloaded static tip displacement ``F(V) / k_a`` [m] at ``voltage`` [V]."""
         return self.force(voltage) / self.stiffness
 
+    # -- actuator protocol (docs/architecture.md): force law + path ------------------------
+    has_inertia = False  # actuator mass neglected (first-bending-mode model)
+
+    def kinetic_energy(self, x, x_dot):
+        """Kinetic energy of the actuator itself [J]: 0 (its mass is neglected)."""
+        return 0.0 * x_dot
+
+    def generalized_force(self, u, x, x_dot):
+        """Force on the actuator coordinate [N] at drive voltage ``u`` [V] (the spring is
+        in :meth:`potential`)."""
+        return self.force(u)
+
+    def outputs(self, u, x, x_dot):
+        """Named actuator quantities for reports: drive force [N], tip deflection [m],
+        tip velocity [m/s], mechanical power delivered [W]."""
+        f = self.force(u)
+        return {"drive_force": f, "deflection": x, "velocity": x_dot, "power": f * x_dot}
+
 
 @dataclass(frozen=True)
 class Layer:

@@ -127,7 +127,7 @@ class StrokePlaneAero(eqx.Module):
             -0.5 * self.rho * self.coefficients.drag(alpha) * phi_dot * jnp.abs(phi_dot) * self.cr3
         )
 
-    def loads(self, phi, phi_dot, alpha):
+    def loads_S(self, phi, phi_dot, alpha):
         """Aerodynamic force and moment on the wing in its stroke frame S.
 
         Parameters
@@ -152,3 +152,27 @@ class StrokePlaneAero(eqx.Module):
         lift_axis = jnp.cross(e_r, e_z)
         moment = h * self.cr3 * (cl * lift_axis - sgn * cd * e_z)
         return force, moment
+
+
+class CorrelatedStrokeAero(eqx.Module):
+    """A :class:`StrokePlaneAero` whose angle of attack follows the stroke angle.
+
+    The aerodynamic model of a wing with ``correlated`` rotation: ``α = correlation(φ)``
+    (:class:`RotationCorrelation`), lift and drag from :meth:`StrokePlaneAero.loads_S`,
+    returned in wing axes through ``motion.R_SW`` (the common interface of
+    :mod:`wingbeat.aero.motion`). The moment has no component about the hinge.
+
+    Parameters
+    ----------
+    plane : StrokePlaneAero
+    correlation : RotationCorrelation
+    """
+
+    plane: StrokePlaneAero
+    correlation: RotationCorrelation
+
+    def loads(self, motion):
+        """``(force_W [N], moment_W [N m])`` about the W origin."""
+        alpha = self.correlation.angle_of_attack(motion.phi)
+        f_S, m_S = self.plane.loads_S(motion.phi, motion.phi_dot, alpha)
+        return motion.R_SW.T @ f_S, motion.R_SW.T @ m_S

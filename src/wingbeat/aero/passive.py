@@ -198,7 +198,12 @@ class LumpedPassiveAero(eqx.Module):
     def __check_init__(self):
         _check_coefficients(self.rotational_damping, self.rho)
 
-    def loads(self, omega_W):
+    def loads(self, motion):
+        """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin (see
+        :mod:`wingbeat.aero.motion`); reads ``motion.omega_W``."""
+        return self.loads_from_omega(motion.omega_W)
+
+    def loads_from_omega(self, omega_W):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each shape (3,)."""
         g = self.integrals
         big2, alpha, s_y, s_z = _flow(omega_W)
@@ -277,7 +282,12 @@ class StripPassiveAero(eqx.Module):
         self.rotational_damping = float(rotational_damping)
         self.rho = float(rho)
 
-    def loads(self, omega_W):
+    def loads(self, motion):
+        """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin (see
+        :mod:`wingbeat.aero.motion`); reads ``motion.omega_W``."""
+        return self.loads_from_omega(motion.omega_W)
+
+    def loads_from_omega(self, omega_W):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each shape (3,)."""
         r, c, le, w = self.r, self.c, self.le, self.w
         wx, wy, wz = omega_W[0], omega_W[1], omega_W[2]

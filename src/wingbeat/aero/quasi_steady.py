@@ -177,6 +177,14 @@ class RectangularWingAero(eqx.Module):
             phi_dot, self.v_inf, self.span, self.chord, self.a_N, self.rho
         )
 
+    def loads(self, motion):
+        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`): the resisting
+        torque about the stroke axis ``z_S`` as a moment; this model gives no force
+        (``force_W = 0``), so airframe forces from it are incomplete."""
+        tau = self.resisting_torque(motion.phi_dot)
+        moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
+        return jnp.zeros(3), motion.R_SW.T @ moment_S
+
 
 class StripWingAero(eqx.Module):
     """Flap-axis aerodynamics of any planform by blade-element strips.
@@ -205,3 +213,11 @@ class StripWingAero(eqx.Module):
         return strip_flap_torque(
             self.r, self.c, self.w, phi_dot, self.v_inf, self.coefficients, self.rho
         )
+
+    def loads(self, motion):
+        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`): the resisting
+        torque about the stroke axis ``z_S`` as a moment; this model gives no force
+        (``force_W = 0``), so airframe forces from it are incomplete."""
+        tau = self.resisting_torque(motion.phi_dot)
+        moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
+        return jnp.zeros(3), motion.R_SW.T @ moment_S

@@ -39,6 +39,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.aero.motion import WingMotion
+from wingbeat.aero.motion import n_states as aero_states
 from wingbeat.dynamics import lagrange
 from wingbeat.dynamics.wing_kinematics import (
     MIRROR_Y,
@@ -48,9 +50,12 @@ from wingbeat.dynamics.wing_kinematics import (
     stroke_rotation,
 )
 from wingbeat.errors import DesignError
+from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.differential import BalanceBarDifferential
 
 __all__ = [
+    "ConstantVoltage",
+    "CrankSliderKinematics",
     "DragParityKinematics",
     "FlappingSystem",
     "Kinematics",
@@ -63,6 +68,27 @@ __all__ = [
 # ----------------------------------------------------------------------------------------
 # building blocks
 # ----------------------------------------------------------------------------------------
+class ConstantVoltage(eqx.Module):
+    """Drive signal ``V(t) = voltage`` [V] (a DC supply). A system driven only by constant
+    signals is autonomous: it has no forcing period (``period`` is None).
+
+    Parameters
+    ----------
+    voltage : [V].
+    """
+
+    voltage: float
+
+    def __call__(self, t):
+        """Voltage [V] at time ``t`` [s]."""
+        return self.voltage + 0.0 * t
+
+    @property
+    def period(self):
+        """None: a constant signal has no period."""
+        return None
+
+
 class SinusoidalVoltage(eqx.Module):
     """Drive signal ``V(t) = offset + amplitude · sin(2π f t + phase)`` [V].
 
@@ -99,9 +125,10 @@ class Wing(eqx.Module):
         Centre of mass in wing axes [m].
     hinge_stiffness : float
         Torsional stiffness of the wing hinge [N m/rad], ≥ 0.
-    aero : object with ``loads(omega_W) -> (force_W, moment_W)`` or None
-        Aerodynamic model (e.g. :class:`~wingbeat.aero.passive.LumpedPassiveAero`);
-        None turns aerodynamics off.
+    aero : object with ``loads(motion) -> (force_W, moment_W)`` or None
+        Aerodynamic model (the interface of :mod:`wingbeat.aero.motion`, e.g.
+        :class:`~wingbeat.aero.passive.LumpedPassiveAero`); None turns aerodynamics off.
+        A model with ``n_states > 0`` has internal states appended to the system state.
     hinge_rest_angle : float
         Rotation angle at which the hinge is unloaded [rad].
     """
@@ -139,6 +166,18 @@ class Kinematics(eqx.Module):
     def flexure_deflections(self, q):  # pragma: no cover - interface
         """``(n_flexures,)`` transmission flexure deflections [rad]."""
         raise NotImplementedError
+
+    def input_inertia(self):
+        """Inertia of the transmission itself on each actuator coordinate [kg m² or kg],
+        shape (n_actuators,), or None (massless links, the default)."""
+        return None
+
+    @property
+    def advancing(self):
+        """``(coordinate index, shift per cycle)`` of a coordinate that advances by a whole
+        turn each cycle (a crank angle: ``(0, 2π)``), or None. An autonomous system's
+        periodic orbit satisfies ``q_i(T) = q_i(0) + shift``."""
+        return None
 
 
 class DragParityKinematics(Kinematics):
@@ -189,11 +228,61 @@ class StrokeLock(eqx.Module):
         return a[0:1, 0] - a[1:2, 0]
 
 
+class CrankSliderKinematics(Kinematics):
+    """Coordinates of wings driven by a crank-slider (:class:`~wingbeat.mechanisms.crank_slider.CrankSlider`).
+
+    The crank angle θ is the actuator coordinate (a geared motor turns it); every wing
+    strokes with ``φ(θ)`` (mirror-symmetric). ``passive_rotation=False``: ``q = (θ,)``
+    with ψ = 0 (wings held at 90° angle of attack); True: ``q = (θ, ψ_1, …, ψ_n)``.
+    ``crank_inertia`` is the crank's and gears' inertia on the crank shaft [kg m²].
+    """
+
+    mechanism: CrankSlider
+    crank_inertia: float = 0.0
+    n_wings: int = eqx.field(static=True, default=2)
+    passive_rotation: bool = eqx.field(static=True, default=False)
+
+    def wing_angles(self, q):
+        phi = jnp.full(self.n_wings, 1.0) * self.mechanism.phi(q[0])
+        psi = q[1 : 1 + self.n_wings] if self.passive_rotation else jnp.zeros(self.n_wings)
+        return jnp.stack([phi, psi], axis=-1)
+
+    def actuator_deflections(self, q):
+        return q[:1]
+
+    def flexure_deflections(self, q):
+        return jnp.zeros(0)
+
+    def input_inertia(self):
+        return jnp.atleast_1d(self.crank_inertia)
+
+    @property
+    def advancing(self):
+        return (0, 2 * np.pi)
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the coordinates, in order."""
+        psi = tuple(f"psi_{i}" for i in range(self.n_wings))
+        if self.n_wings == 2:
+            psi = ("psi_L", "psi_R")
+        return ("theta", *psi) if self.passive_rotation else ("theta",)
+
+
 # ----------------------------------------------------------------------------------------
 # the system
 # ----------------------------------------------------------------------------------------
 class FlappingSystem(eqx.Module):
     """Wings + transmission + actuators; see the module docstring for the equations.
+
+    The one system every vehicle design is built into (:mod:`wingbeat.design`), and the
+    system protocol every solver takes: :meth:`vector_field`, :attr:`state_names`,
+    :meth:`initial_state`, and either a forcing :attr:`period` or, when every drive is
+    constant (:attr:`autonomous`), :meth:`period_guess` with :attr:`shift` (the advancing
+    crank angle) for the autonomous shooting of :func:`~wingbeat.analysis.periodic.periodic_orbit`.
+
+    State ``y = (q, q̇, z)``: coordinates, their rates and the aerodynamic models'
+    internal states ``z`` (none for quasi-steady models).
 
     Parameters
     ----------
@@ -204,10 +293,14 @@ class FlappingSystem(eqx.Module):
     flexure_stiffness : array (n_flexures,)
         Torsional stiffness of each transmission flexure [N m/rad].
     actuators : tuple
-        Objects with ``force(voltage) [N]`` and ``potential(x) [J]`` (e.g.
-        :class:`~wingbeat.actuators.piezo.LinearPiezoActuator`).
+        The actuator protocol (force law + path): ``generalized_force(u, x, ẋ)``,
+        ``potential(x)``, ``kinetic_energy(x, ẋ)``, ``has_inertia``, ``outputs(u, x, ẋ)``
+        on each actuator deflection ``x`` of the kinematics (e.g.
+        :class:`~wingbeat.actuators.piezo.LinearPiezoActuator`,
+        :class:`~wingbeat.actuators.dc_motor.GearedMotor`).
     drives : tuple
-        One voltage signal ``V(t)`` per actuator (e.g. :class:`SinusoidalVoltage`).
+        One signal ``u(t)`` per actuator (e.g. :class:`SinusoidalVoltage`,
+        :class:`ConstantVoltage`).
     sides : tuple of int
         +1 (right) or −1 (left) per wing.
     constraint : callable ``g(q) -> (m,)`` or None
@@ -225,6 +318,26 @@ class FlappingSystem(eqx.Module):
     constraint: eqx.Module | None = None
     baumgarte: float = 2000.0
 
+    # -- sizes -------------------------------------------------------------------------
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the generalised coordinates q."""
+        return tuple(self.kinematics.coordinate_names)
+
+    @property
+    def n_aero_states(self) -> int:
+        """Number of internal aerodynamic states z (0 for quasi-steady models)."""
+        return sum(aero_states(w.aero) for w in self.wings)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state components ``(q, q̇, z)``."""
+        q = self.coordinate_names
+        z = tuple(
+            f"aero_{i}_{k}" for i, w in enumerate(self.wings) for k in range(aero_states(w.aero))
+        )
+        return q + tuple(f"{n}_dot" for n in q) + z
+
     # -- kinematics --------------------------------------------------------------------
     def wing_rates(self, q, qd):
         """Wing angles and rates: two ``(n_wings, 2)`` arrays [rad], [rad/s]."""
@@ -235,10 +348,21 @@ class FlappingSystem(eqx.Module):
         a, ad = self.wing_rates(q, qd)
         return jax.vmap(angular_velocity_W)(a[:, 0], a[:, 1], ad[:, 0], ad[:, 1])
 
+    def wing_motions(self, q, qd) -> list[WingMotion]:
+        """Each wing's :class:`~wingbeat.aero.motion.WingMotion` (what its aerodynamics reads)."""
+        a, ad = self.wing_rates(q, qd)
+        w = jax.vmap(angular_velocity_W)(a[:, 0], a[:, 1], ad[:, 0], ad[:, 1])
+        return [
+            WingMotion(
+                a[i, 0], a[i, 1], ad[i, 0], ad[i, 1], w[i], stroke_rotation(a[i, 0], a[i, 1])
+            )
+            for i in range(len(self.wings))
+        ]
+
     # -- energies ------------------------------------------------------------------------
     def kinetic_energy(self, q, qd):
-        """``T`` [J] (the wings' kinetic energy in their angles, the same function the
-        equations of motion differentiate)."""
+        """``T`` [J] (wings, actuators and transmission inertia, through the wing angles and
+        actuator deflections: the same function the equations of motion differentiate)."""
         a, ad = jax.jvp(self._angles_flat, (q,), (qd,))
         return self._wing_kinetic(a, ad)
 
@@ -255,62 +379,118 @@ class FlappingSystem(eqx.Module):
         return v
 
     def energy(self, y):
-        """Mechanical energy ``T + V`` [J] of state ``y = (q, q̇)``."""
+        """Mechanical energy ``T + V`` [J] of state ``y``."""
         q, qd = self._split(y)
         return self.kinetic_energy(q, qd) + self.potential_energy(q)
 
     # -- loads ---------------------------------------------------------------------------
-    def actuator_forces(self, t):
-        """Drive forces of the actuators [N], shape (n_actuators,)."""
+    def actuator_forces(self, t, q=None, qd=None):
+        """Generalised forces of the actuators on their deflections [N or N m], shape
+        (n_actuators,), at time ``t`` [s] (and state, for velocity-dependent actuators)."""
+        if q is None:
+            x = xd = jnp.zeros(len(self.actuators))
+        else:
+            x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
         return jnp.stack(
-            [act.force(dr(t)) for act, dr in zip(self.actuators, self.drives, strict=True)]
+            [
+                act.generalized_force(dr(t), x[k], xd[k])
+                for k, (act, dr) in enumerate(zip(self.actuators, self.drives, strict=True))
+            ]
         )
 
-    def aero_loads(self, q, qd):
+    def aero_loads(self, q, qd, z=None):
         """Per-wing aerodynamic ``(force_W, moment_W)`` [N], [N m], each (n_wings, 3)."""
-        w = self.angular_velocities(q, qd)
+        motions = self.wing_motions(q, qd)
+        zs = self._aero_split(z)
         fs, ms = [], []
         for i, wing in enumerate(self.wings):
             if wing.aero is None:
                 f, m = jnp.zeros(3), jnp.zeros(3)
+            elif aero_states(wing.aero):
+                f, m = wing.aero.loads(motions[i], zs[i])
             else:
-                f, m = wing.aero.loads(w[i])
+                f, m = wing.aero.loads(motions[i])
             fs.append(f)
             ms.append(m)
         return jnp.stack(fs), jnp.stack(ms)
 
-    def generalized_forces(self, t, q, qd):
+    def generalized_forces(self, t, q, qd, z=None):
         """``Q(t, q, q̇)`` [N m per rad, N per m], shape (n,)."""
         x_of_q = self.kinematics.actuator_deflections
         _, pull = jax.vjp(x_of_q, q)
-        (Q,) = pull(self.actuator_forces(t))
-        _, moments = self.aero_loads(q, qd)
+        (Q,) = pull(self.actuator_forces(t, q, qd))
+        _, moments = self.aero_loads(q, qd, z)
         _, pull_w = jax.vjp(lambda v: self.angular_velocities(q, v), qd)
         (Qa,) = pull_w(moments)
         return Q + Qa
 
     # -- equations of motion -------------------------------------------------------------
     def _split(self, y):
-        n = y.shape[-1] // 2
-        return y[..., :n], y[..., n:]
+        if self.n_aero_states == 0:
+            n = y.shape[-1] // 2
+            return y[..., :n], y[..., n:]
+        n = len(self.coordinate_names)
+        return y[..., :n], y[..., n : 2 * n]
+
+    def _states(self, y):
+        """The internal aerodynamic states z of ``y`` (shape (n_aero_states,))."""
+        return y[..., y.shape[-1] - self.n_aero_states :]
+
+    def _aero_split(self, z):
+        out, k = [], 0
+        for w in self.wings:
+            n = aero_states(w.aero)
+            out.append(None if z is None or n == 0 else z[k : k + n])
+            k += n
+        return out
+
+    @property
+    def _has_actuator_inertia(self) -> bool:
+        return (
+            any(getattr(a, "has_inertia", False) for a in self.actuators)
+            or self.kinematics.input_inertia() is not None
+        )
 
     def _angles_flat(self, q):
-        return self.kinematics.wing_angles(q).reshape(-1)
+        a = self.kinematics.wing_angles(q).reshape(-1)
+        if self._has_actuator_inertia:
+            a = jnp.concatenate([a, self.kinematics.actuator_deflections(q)])
+        return a
 
     def _wing_kinetic(self, a, ad):
-        """``T`` in the wing angles ``a = (φ_0, ψ_0, φ_1, ψ_1, …)`` and their rates [J]."""
+        """``T`` in the wing angles ``a = (φ_0, ψ_0, φ_1, ψ_1, …[, x_k…])`` and their rates [J]."""
         t = 0.0
         for i, wing in enumerate(self.wings):
             w = angular_velocity_W(a[2 * i], a[2 * i + 1], ad[2 * i], ad[2 * i + 1])
             t = t + 0.5 * w @ wing.inertia_W @ w
+        if self._has_actuator_inertia:
+            n = 2 * len(self.wings)
+            x, xd = a[n:], ad[n:]
+            for k, act in enumerate(self.actuators):
+                t = t + act.kinetic_energy(x[k], xd[k])
+            J = self.kinematics.input_inertia()
+            if J is not None:
+                t = t + 0.5 * jnp.sum(J * xd**2)
         return t
 
     def _wing_mass(self, a, ad):
-        """Mass matrix of :meth:`_wing_kinetic`: block i is ``Jᵢᵀ Iᵢ Jᵢ``, ``Jᵢ = ∂ωᵢ/∂ȧᵢ``."""
+        """Mass matrix of :meth:`_wing_kinetic`: block i is ``Jᵢᵀ Iᵢ Jᵢ``, ``Jᵢ = ∂ωᵢ/∂ȧᵢ``
+        (then the actuators' own inertia on their deflections)."""
         blocks = []
         for i, wing in enumerate(self.wings):
             J = angular_velocity_jacobian(a[2 * i], a[2 * i + 1])
             blocks.append(J.T @ wing.inertia_W @ J)
+        if self._has_actuator_inertia:
+            n = 2 * len(self.wings)
+            x, xd = a[n:], ad[n:]
+            m = jnp.stack(
+                [
+                    jax.grad(jax.grad(lambda v, k=k, act=act: act.kinetic_energy(x[k], v)))(xd[k])
+                    for k, act in enumerate(self.actuators)
+                ]
+            )
+            J_in = self.kinematics.input_inertia()
+            blocks.append(jnp.diag(m + (0.0 if J_in is None else J_in)))
         return jax.scipy.linalg.block_diag(*blocks)
 
     def _mass_and_bias(self, q, qd):
@@ -325,10 +505,10 @@ class FlappingSystem(eqx.Module):
         """``M(q)`` [kg m² / kg], shape (n, n)."""
         return self._mass_and_bias(q, jnp.zeros_like(q))[0]
 
-    def solve_accelerations(self, t, q, qd):
+    def solve_accelerations(self, t, q, qd, z=None):
         """``(q̈, λ)``: accelerations and constraint multipliers (λ empty if unconstrained)."""
         M, bias = self._mass_and_bias(q, qd)
-        rhs = self.generalized_forces(t, q, qd) - bias
+        rhs = self.generalized_forces(t, q, qd, z) - bias
         if self.constraint is None:
             return jnp.linalg.solve(M, rhs), jnp.zeros(0)
         g = self.constraint(q)
@@ -344,15 +524,100 @@ class FlappingSystem(eqx.Module):
         return sol[: q.shape[0]], sol[q.shape[0] :]
 
     def vector_field(self, t, y, args=None):
-        """``ẏ = (q̇, q̈)`` for state ``y = (q, q̇)``; diffrax signature."""
+        """``ẏ = (q̇, q̈, ż)`` for state ``y = (q, q̇, z)``; diffrax signature."""
         q, qd = self._split(y)
-        qdd, _ = self.solve_accelerations(t, q, qd)
-        return jnp.concatenate([qd, qdd])
+        if self.n_aero_states == 0:
+            qdd, _ = self.solve_accelerations(t, q, qd)
+            return jnp.concatenate([qd, qdd])
+        z = self._states(y)
+        qdd, _ = self.solve_accelerations(t, q, qd, z)
+        motions = self.wing_motions(q, qd)
+        zd = [
+            w.aero.state_rate(motions[i], zi)
+            for i, (w, zi) in enumerate(zip(self.wings, self._aero_split(z), strict=True))
+            if zi is not None
+        ]
+        return jnp.concatenate([qd, qdd, *zd])
+
+    # -- the system protocol -------------------------------------------------------------
+    @property
+    def autonomous(self) -> bool:
+        """True if every drive is constant (no forcing period): the period is solved for."""
+        return all(d.period is None for d in self.drives)
 
     @property
     def period(self):
-        """Drive period [s] (of the first drive)."""
-        return self.drives[0].period
+        """Forcing period [s] (of the first periodic drive), or None if autonomous."""
+        periods = [d.period for d in self.drives if d.period is not None]
+        return periods[0] if periods else None
+
+    @property
+    def shift(self):
+        """``y(T) − y(0)`` of a periodic orbit [SI], shape (m,): ``2π`` on an advancing crank
+        angle, 0 elsewhere (zeros for a forced system)."""
+        m = len(self.state_names)
+        adv = self.kinematics.advancing
+        out = np.zeros(m)
+        if adv is not None:
+            out[adv[0]] = adv[1]
+        return out
+
+    def initial_state(self):
+        """Where solvers start [SI]: at rest, except an advancing crank, which starts at its
+        actuator's no-load speed (``speed_guess``) so the motor is not stalled."""
+        n = len(self.coordinate_names)
+        y = jnp.zeros(len(self.state_names))
+        adv = self.kinematics.advancing
+        if adv is not None and hasattr(self.actuators[0], "speed_guess"):
+            y = y.at[n + adv[0]].set(self.actuators[0].speed_guess(self.drives[0](0.0)))
+        return y
+
+    def period_guess(self):
+        """A first estimate of the period [s]: the forcing period, or one crank turn at the
+        actuator's no-load speed for an autonomous system with an advancing angle."""
+        if not self.autonomous:
+            return self.period
+        adv = self.kinematics.advancing
+        if adv is None or not hasattr(self.actuators[0], "speed_guess"):
+            raise ValueError("an autonomous system needs an advancing coordinate and a speed guess")
+        return adv[1] / self.actuators[0].speed_guess(self.drives[0](0.0))
+
+    def outputs(self, t, y):
+        """Named quantities at state ``y`` for studies and reports (SI): ``phi``, ``psi``,
+        ``phi_dot``, ``psi_dot`` (n_wings,), ``aero_moment_S`` (n_wings, 3) about the
+        shoulder in stroke axes, ``aero_stroke_torque`` (n_wings,) — the resisting torque
+        about the stroke axis, signed like φ̇ — and each actuator's own outputs (prefixed
+        ``actuator_k_`` when there are several)."""
+        q, qd = self._split(y)
+        z = self._states(y) if self.n_aero_states else None
+        a, ad = self.wing_rates(q, qd)
+        _, m_W = self.aero_loads(q, qd, z)
+        R = jax.vmap(stroke_rotation)(a[:, 0], a[:, 1])
+        m_S = jnp.einsum("wij,wj->wi", R, m_W)
+        out = {"phi": a[:, 0], "psi": a[:, 1], "phi_dot": ad[:, 0], "psi_dot": ad[:, 1],
+               "aero_moment_S": m_S, "aero_stroke_torque": -m_S[:, 2]}  # fmt: skip
+        x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
+        for k, (act, dr) in enumerate(zip(self.actuators, self.drives, strict=True)):
+            prefix = f"actuator_{k}_" if len(self.actuators) > 1 else ""
+            for key, v in act.outputs(dr(t), x[k], xd[k]).items():
+                out[prefix + key] = v
+        return out
+
+    def power_balance(self, t, y):
+        """Instantaneous powers [W] at state ``y``: ``actuator`` (work of the actuator forces,
+        ``Σ F_k ẋ_k``), ``aero`` (work of the aerodynamic moments, ≤ 0 for a dissipative
+        model) and ``stored`` (``dT/dt + dV/dt``). On a solution of the equations of motion
+        ``actuator + aero = stored`` holds exactly (the constraint forces do no work)."""
+        q, qd = self._split(y)
+        z = self._states(y) if self.n_aero_states else None
+        qdd, _ = self.solve_accelerations(t, q, qd, z)
+        x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
+        p_act = jnp.sum(self.actuator_forces(t, q, qd) * xd)
+        _, m_W = self.aero_loads(q, qd, z)
+        p_aero = jnp.sum(m_W * self.angular_velocities(q, qd))
+        e = lambda qq, vv: self.kinetic_energy(qq, vv) + self.potential_energy(qq)  # noqa: E731
+        p_stored = jax.jvp(e, (q, qd), (qd, qdd))[1]
+        return {"actuator": p_act, "aero": p_aero, "stored": p_stored}
 
     # -- loads on the airframe -----------------------------------------------------------
     def body_loads(self, t, y):
@@ -366,8 +631,9 @@ class FlappingSystem(eqx.Module):
         wing, with ``H = R I ω`` about the wing-frame origin.
         """
         q, qd = self._split(y)
-        qdd, lam = self.solve_accelerations(t, q, qd)
-        f_W, m_W = self.aero_loads(q, qd)
+        z = self._states(y) if self.n_aero_states else None
+        qdd, lam = self.solve_accelerations(t, q, qd, z)
+        f_W, m_W = self.aero_loads(q, qd, z)
         out = {k: [] for k in ("force_B", "torque_B", "aero_force_B", "aero_torque_B")}
         for i, wing in enumerate(self.wings):
 

@@ -198,7 +198,7 @@ class CorrelatedFlappingSystem(eqx.Module):
             if self.aero is None:
                 f, m = jnp.zeros(3), jnp.zeros(3)
             else:
-                f, m = self.aero[i].loads(phi[i], phid[i], alpha[i])
+                f, m = self.aero[i].loads_S(phi[i], phid[i], alpha[i])
             inertial = -self.stroke_inertia[i] * phidd[i] * e_z
             for key, v, pseudo in (
                 ("aero_force_B", f, False),

@@ -1,0 +1,232 @@
+"""The general :class:`FlappingSystem` built from components, against independent models.
+
+- A geared DC motor + crank-slider + wings held at 90° with the closed-form stroke
+  torque is the apparatus model: its vector field must equal :class:`CrankDrive`'s (a
+  separately written 1-DOF Lagrangian with the motor and aero terms by hand) at random
+  states, and so must the motor outputs.
+- Wings with slender-rod inertia (``I = diag(0, I, I)``: ``T = ½ I φ̇²`` whatever ψ)
+  and the stroke-plane aerodynamics at the correlated angle of attack, on the hybrid
+  four-bar, are the paper's 1-DOF model: the vector field and the airframe loads must
+  equal :class:`CorrelatedFlappingSystem`'s.
+- A composition no paper has (the DC motor + crank-slider driving passively rotating
+  wings): the power balance ``Σ F_k ẋ_k + P_aero = d(T + V)/dt`` at random states,
+  energy conservation along a simulation with the supply and aerodynamics off, and the
+  system protocol (autonomous, 2π shift on the crank angle, a speed guess at the motor's
+  no-load speed).
+- An aerodynamic model with an internal state (a first-order lag of the passive
+  moment) is appended to the state; with a lag far below the flapping period the
+  motion equals the quasi-steady one.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat.actuators.dc_motor import GearedMotor
+from wingbeat.aero.coefficients import whitney_wood2010
+from wingbeat.aero.correlated import CorrelatedStrokeAero
+from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, PassiveAeroIntegrals
+from wingbeat.analysis.periodic import simulate
+from wingbeat.cases import CASES
+from wingbeat.design.hybrid_actuator import build_correlated_system
+from wingbeat.design.load import build_crank_drive, load_design
+from wingbeat.dynamics.flapping import (
+    ConstantVoltage,
+    CrankSliderKinematics,
+    FlappingSystem,
+    Wing,
+)
+from wingbeat.dynamics.hybrid import HybridKinematics
+from wingbeat.geometry import Rectangular
+
+RNG = np.random.default_rng(20261215)
+
+
+@pytest.fixture(scope="module")
+def crank_pair():
+    cd = build_crank_drive(load_design(CASES["apparatus"].design_path))
+    wing = Wing(
+        inertia_W=jnp.diag(jnp.array([0.3, 1.0, 1.3]) * cd.wing_inertia),
+        mass=1e-3,
+        center_W=jnp.array([0.05, 0.02, 0.0]),
+        hinge_stiffness=0.0,
+        aero=cd.aero,
+    )
+    fs = FlappingSystem(
+        kinematics=CrankSliderKinematics(cd.mechanism, crank_inertia=2e-6, n_wings=2),
+        wings=(wing, wing),
+        flexure_stiffness=jnp.zeros(0),
+        actuators=(GearedMotor(cd.motor, cd.gear_ratio),),
+        drives=(ConstantVoltage(cd.voltage),),
+    )
+    return eqx.tree_at(lambda m: m.crank_inertia, cd, 2e-6), fs
+
+
+def test_crank_drive_equations_from_components(crank_pair):
+    cd, fs = crank_pair
+    f_cd, f_fs = eqx.filter_jit(cd.vector_field), eqx.filter_jit(fs.vector_field)
+    for theta, rate in zip(RNG.uniform(-7, 7, 12), RNG.uniform(5, 120, 12), strict=True):
+        y = jnp.array([theta, rate])
+        a, b = np.asarray(f_cd(0.0, y)), np.asarray(f_fs(0.0, y))
+        np.testing.assert_allclose(b, a, rtol=1e-11, atol=1e-9)
+        out = fs.outputs(0.0, y)
+        np.testing.assert_allclose(out["motor_torque"], cd.motor_torque(rate), rtol=1e-13)
+        np.testing.assert_allclose(out["current"], cd.current(rate), rtol=1e-13)
+        np.testing.assert_allclose(
+            out["aero_stroke_torque"][0], cd.aero_torque(theta, rate), rtol=1e-12
+        )
+        np.testing.assert_allclose(out["phi"], cd.mechanism.phi(theta), rtol=1e-14)
+    assert fs.autonomous and fs.period is None
+    np.testing.assert_allclose(fs.shift, [2 * np.pi, 0.0])
+    speed = cd.motor.no_load_speed(cd.voltage) / cd.gear_ratio
+    np.testing.assert_allclose(fs.initial_state(), [0.0, speed])
+    np.testing.assert_allclose(fs.period_guess(), 2 * np.pi / speed)
+    assert fs.state_names == ("theta", "theta_dot")
+
+
+def test_correlated_model_from_components():
+    resolved = load_design(CASES["hybrid-actuator"].design_path)
+    cs = build_correlated_system(resolved, 30.0, 50e-6)
+    inertia = np.asarray(cs.stroke_inertia)
+    wings = tuple(
+        Wing(
+            inertia_W=jnp.diag(jnp.array([0.0, inertia[i], inertia[i]])),
+            mass=0.0,
+            center_W=jnp.zeros(3),
+            hinge_stiffness=0.0,
+            aero=CorrelatedStrokeAero(cs.aero[i], cs.correlations[i]),
+        )
+        for i in range(2)
+    )
+    fs = FlappingSystem(
+        kinematics=HybridKinematics(cs.kinematics.transmission, cs.kinematics.delta2),
+        wings=wings,
+        flexure_stiffness=jnp.zeros(0),
+        actuators=(cs.actuator,),
+        drives=(cs.drive,),
+    )
+    for x, v, t in zip(
+        RNG.uniform(-3e-4, 3e-4, 10),
+        RNG.uniform(-0.5, 0.5, 10),
+        RNG.uniform(0, 0.03, 10),
+        strict=True,
+    ):
+        y = jnp.array([x, v])
+        np.testing.assert_allclose(
+            fs.vector_field(t, y), cs.vector_field(t, y), rtol=1e-11, atol=1e-6
+        )
+        a, b = fs.body_loads(t, y), cs.body_loads(t, y)
+        for key in ("aero_force_B", "aero_torque_B", "torque_B"):
+            scale = float(np.max(np.abs(b[key]))) + 1e-30
+            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-11 * scale)
+    assert not fs.autonomous and fs.period == pytest.approx(1 / 30.0)
+
+
+def _passive_wing(plan, aero=True):
+    props = plan.mass_properties(mass=2e-4, thickness=0.5e-3)
+    return Wing(
+        inertia_W=jnp.asarray(props.inertia_W),
+        mass=2e-4,
+        center_W=jnp.asarray(props.center_W),
+        hinge_stiffness=2e-3,
+        aero=LumpedPassiveAero(
+            PassiveAeroIntegrals.from_planform(plan), whitney_wood2010(), LinearCenterOfPressure()
+        )
+        if aero
+        else None,
+    )
+
+
+@pytest.fixture(scope="module")
+def motor_on_passive_wings(crank_pair):
+    cd, _ = crank_pair
+    plan = Rectangular(span=0.1, chord=0.04)
+    wing = _passive_wing(plan)
+    return FlappingSystem(
+        kinematics=CrankSliderKinematics(cd.mechanism, 1e-6, n_wings=2, passive_rotation=True),
+        wings=(wing, wing),
+        flexure_stiffness=jnp.zeros(0),
+        actuators=(GearedMotor(cd.motor, cd.gear_ratio),),
+        drives=(ConstantVoltage(cd.voltage),),
+    )
+
+
+def test_power_balance_of_a_composed_system(motor_on_passive_wings):
+    fs = motor_on_passive_wings
+    assert fs.state_names == ("theta", "psi_L", "psi_R", "theta_dot", "psi_L_dot", "psi_R_dot")
+    pb = eqx.filter_jit(fs.power_balance)
+    for _ in range(8):
+        y = jnp.asarray(np.concatenate([RNG.uniform(-3, 3, 1), RNG.uniform(-0.8, 0.8, 2),
+                                        RNG.uniform(10, 80, 1), RNG.uniform(-50, 50, 2)]))  # fmt: skip
+        p = {k: float(v) for k, v in pb(0.0, y).items()}
+        assert p["aero"] < 0  # quasi-steady drag and rotational damping dissipate
+        scale = abs(p["actuator"]) + abs(p["aero"])
+        assert p["actuator"] + p["aero"] == pytest.approx(p["stored"], abs=1e-10 * scale)
+
+
+def test_energy_is_conserved_with_supply_and_aero_off(crank_pair):
+    cd, _ = crank_pair
+    plan = Rectangular(span=0.1, chord=0.04, leading_edge_offset=0.005)
+    wing = _passive_wing(plan, aero=False)
+    free = FlappingSystem(
+        kinematics=CrankSliderKinematics(cd.mechanism, 1e-6, n_wings=2, passive_rotation=True),
+        wings=(wing, wing),
+        flexure_stiffness=jnp.zeros(0),
+        # a motor with no voltage and no back-EMF coupling path: k_m tiny, no friction
+        actuators=(
+            GearedMotor(
+                eqx.tree_at(
+                    lambda m: (m.torque_constant, m.viscous_friction), cd.motor, (1e-12, 0.0)
+                ),
+                cd.gear_ratio,
+            ),
+        ),  # fmt: skip
+        drives=(ConstantVoltage(0.0),),
+    )
+    y0 = jnp.array([0.3, 0.2, -0.1, 20.0, 5.0, -3.0])
+    sim = simulate(free, y0, 0.3, n_samples=61, rtol=1e-11, atol=1e-12)
+    assert sim.success
+    e = np.asarray(jax.vmap(free.energy)(jnp.asarray(sim.state)))
+    assert np.ptp(e) < 1e-8 * e[0]
+
+
+class LaggedPassiveAero(eqx.Module):
+    """Test model with one internal state per moment component: ż = (M_qs − z)/τ."""
+
+    qs: LumpedPassiveAero
+    tau: float
+    n_states = 3
+
+    def loads(self, motion, z):
+        f, _ = self.qs.loads(motion)
+        return f, z
+
+    def state_rate(self, motion, z):
+        _, m = self.qs.loads(motion)
+        return (m - z) / self.tau
+
+
+def test_internal_aero_states_are_appended(motor_on_passive_wings):
+    fs = motor_on_passive_wings
+    lag = tuple(eqx.tree_at(lambda w: w.aero, w, LaggedPassiveAero(w.aero, 1e-5)) for w in fs.wings)
+    fl = eqx.tree_at(lambda m: m.wings, fs, lag)
+    assert fl.n_aero_states == 6 and len(fl.state_names) == 12
+    assert fl.state_names[6:8] == ("aero_0_0", "aero_0_1")
+    y0 = jnp.concatenate([fs.initial_state(), jnp.zeros(6)])
+    t = 0.15
+    qs = simulate(fs, fs.initial_state(), t, n_samples=31, rtol=1e-9, atol=1e-10)
+    lagged = simulate(fl, y0, t, n_samples=31, rtol=1e-9, atol=1e-10)
+    assert qs.success and lagged.success
+    # the lag is 1e-5 s against a ~0.1 s wingbeat: the motions agree to ~1e-4 relative
+    a, b = np.asarray(qs.state), np.asarray(lagged.state)[:, :6]
+    assert np.max(np.abs(a[:, 0] - b[:, 0])) < 1e-3 * np.max(np.abs(a[:, 0]))
+    assert np.max(np.abs(a[:, 1:3] - b[:, 1:3])) < 1e-2 * np.max(np.abs(a[:, 1:3]))
+    # and the lag is real: with τ = 5 ms the motion differs
+    slow = eqx.tree_at(lambda m: [w.aero.tau for w in m.wings], fl, [5e-3, 5e-3])
+    c = np.asarray(simulate(slow, y0, t, n_samples=31, rtol=1e-9, atol=1e-10).state)[:, 1:3]
+    assert np.max(np.abs(a[:, 1:3] - c)) > 10 * np.max(np.abs(a[:, 1:3] - b[:, 1:3]))

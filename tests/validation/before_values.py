@@ -1,0 +1,57 @@
+"""The bundled cases' summary numbers from before the composable-design refactor (issue 12).
+
+``data/before_issue12/CASE.json`` is the ``summary.json`` that ``wingbeat run CASE`` wrote
+on main before the refactor (the commit is in that folder's README). A refactor that
+changes no physics must reproduce every number in it: :func:`assert_same_numbers`
+compares every numeric leaf at 1e-6 relative (values are rounded as the summary rounds
+them, so equal physics gives equal numbers) and every boolean and verdict exactly;
+paths (``source``, ``design``) are where the file was, not results, and are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+DATA = Path(__file__).parent / "data" / "before_issue12"
+SKIP = {"source", "design"}
+
+
+def before(case: str) -> dict:
+    """The pre-refactor summary of a bundled case."""
+    return json.loads((DATA / f"{case}.json").read_text())
+
+
+def _walk(a, b, path, out):
+    if isinstance(a, dict):
+        for k, v in a.items():
+            if k in SKIP:
+                continue
+            if not isinstance(b, dict) or k not in b:
+                out.append(f"{path}.{k}: missing now")
+                continue
+            _walk(v, b[k], f"{path}.{k}", out)
+    elif isinstance(a, list):
+        if not isinstance(b, list) or len(a) != len(b):
+            out.append(f"{path}: list of {len(a)} was, now {b!r:.60}")
+            return
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _walk(x, y, f"{path}[{i}]", out)
+    elif isinstance(a, bool) or a is None or isinstance(a, str):
+        if a != b:
+            out.append(f"{path}: was {a!r}, now {b!r}")
+    elif isinstance(a, int | float):
+        ok = isinstance(b, int | float) and not isinstance(b, bool)
+        ok = ok and (a == b or math.isclose(a, b, rel_tol=1e-6, abs_tol=0.0))
+        if not ok:
+            out.append(f"{path}: was {a!r}, now {b!r}")
+
+
+def assert_same_numbers(case: str, summary: dict) -> None:
+    """Every number, flag and verdict of the pre-refactor summary, to 1e-6 relative."""
+    diffs: list[str] = []
+    _walk(before(case), summary, case, diffs)
+    assert not diffs, f"{len(diffs)} differences from before the refactor:\n" + "\n".join(
+        diffs[:40]
+    )
