@@ -34,7 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from wingbeat.analysis.results import COMPLETED, Status
+from wingbeat.analysis.results import COMPLETED, CONVERGED, Status
 
 __all__ = [
     "PeriodicSolution",
@@ -337,7 +337,7 @@ def _transient_failed(attempt):
 
 def _shooting_message(ok, res, plan):
     if ok:
-        return ""
+        return CONVERGED
     msg = f"shooting did not converge (residual {float(res):.2e})"
     if len(plan) > 1:
         msg += f", also after a {plan[-1]}-period fallback transient"
@@ -449,7 +449,7 @@ def periodic_steady_state_batch(
     for i in range(len(models)):
         c = int(code[i])
         plan = [n_tr, n_fb][: attempts[i]]
-        msg = ("", _transient_failed(attempts[i]), _shooting_message(False, res[i], plan))[c]
+        msg = (CONVERGED, _transient_failed(attempts[i]), _shooting_message(False, res[i], plan))[c]
         m = mults[i]
         sols.append(
             PeriodicSolution(

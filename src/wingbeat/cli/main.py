@@ -73,8 +73,7 @@ def check_cmd(
         resolved, _, name = _resolve_target(file)
     except WingbeatError as exc:
         raise _fail(exc) from None
-    d = resolved.design
-    print(f"{resolved.source}: valid {d.meta.kind} design '{name}' ({resolved.describe()})")
+    print(f"{resolved.source}: valid {resolved.kind} design '{name}' ({resolved.describe()})")
 
 
 @app.command("run")
@@ -100,7 +99,7 @@ def run_cmd(
     from wingbeat.reports.io import write_outputs
     from wingbeat.studies import study_module
 
-    kind = resolved.design.meta.kind
+    kind = resolved.kind
     study, report = study_module(kind), report_module(kind)
     out_dir = out if out is not None else Path("wingbeat-out") / name
     with _err.status("running…") as status:

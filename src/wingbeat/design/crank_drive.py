@@ -8,7 +8,7 @@ the full key reference and ``wingbeat/cases/apparatus.toml`` for an example.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import jax.numpy as jnp
 from pydantic import Field, model_validator
@@ -182,6 +182,7 @@ class ResolvedCrankDrive:
         Where the design came from (path or case name).
     """
 
+    kind: ClassVar[str] = "crank-drive"
     design: CrankDriveDesign
     gear_train: GearTrain
     material: Material

@@ -14,7 +14,7 @@ Every table forbids unknown keys; physical values are strings with units. See
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import jax.numpy as jnp
 import numpy as np
@@ -183,6 +183,7 @@ class ResolvedDragParity:
     source : str
     """
 
+    kind: ClassVar[str] = "drag-parity"
     design: DragParityDesign
     transmission: BalanceBarDifferential
     flexure_stiffness: float

@@ -15,7 +15,7 @@ Every table forbids unknown keys; physical values are strings with units. See
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 import jax.numpy as jnp
 import numpy as np
@@ -205,6 +205,7 @@ class ResolvedHybridActuator:
     source : str
     """
 
+    kind: ClassVar[str] = "hybrid-actuator"
     design: HybridActuatorDesign
     transmission: HybridTransmission
     reference_amplitude: float

@@ -18,7 +18,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from wingbeat.design import crank_drive, drag_parity, hybrid_actuator
+from wingbeat.design import crank_drive, drag_parity, hybrid_actuator, vehicle
 from wingbeat.design.crank_drive import (  # noqa: F401  (re-exported: the public names)
     ResolvedCrankDrive,
     build_crank_drive,
@@ -27,6 +27,8 @@ from wingbeat.design.crank_drive import (  # noqa: F401  (re-exported: the publi
 )
 from wingbeat.design.drag_parity import ResolvedDragParity
 from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
+from wingbeat.design.kind import kind_of
+from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.errors import DesignError, DesignFileError
 
 
@@ -42,6 +44,7 @@ KINDS: dict[str, DesignKind] = {
     "crank-drive": DesignKind(crank_drive.CrankDriveDesign, crank_drive.resolve),
     "drag-parity": DesignKind(drag_parity.DragParityDesign, drag_parity.resolve),
     "hybrid-actuator": DesignKind(hybrid_actuator.HybridActuatorDesign, hybrid_actuator.resolve),
+    "vehicle": DesignKind(vehicle.VehicleDesign, vehicle.resolve),
 }
 """The one place a design kind is registered (with its studies in :data:`wingbeat.studies.STUDIES`
 and its reports in :data:`wingbeat.reports.REPORTS`)."""
@@ -63,15 +66,14 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 def validate(
     data: dict[str, Any], source: str = "<design>"
-) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator:
+) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
     """Validate a parsed design table and build its derived objects.
 
     Raises
     ------
     DesignError, AssemblyError
     """
-    meta = data.get("meta")
-    kind = meta.get("kind") if isinstance(meta, dict) else None
+    kind = kind_of(data)
     if not isinstance(kind, str) or kind not in KINDS:
         raise DesignError(
             "meta.kind", kind, "unknown or missing design kind", f"one of {sorted(KINDS)}"
@@ -86,7 +88,7 @@ def validate(
 
 def load_design(
     path: str | Path,
-) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator:
+) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
     """Read and validate a design file (see :func:`validate`)."""
     return validate(read_toml(path), source=str(path))
 
@@ -95,7 +97,7 @@ def _first_error(exc: ValidationError, data: dict, schema) -> DesignError:
     errors = exc.errors(include_url=False)
     # A misspelt key shows up twice (unknown + missing): report the unknown key, the typo.
     err = next((e for e in errors if e.get("type") == "extra_forbidden"), errors[0])
-    loc = err.get("loc", ())
+    loc = _data_loc(data, err.get("loc", ()))
     key = ".".join(_loc_part(p) for p in loc).replace(".[", "[") or "<root>"
     value = _lookup(data, loc)
     etype = err.get("type", "")
@@ -103,10 +105,29 @@ def _first_error(exc: ValidationError, data: dict, schema) -> DesignError:
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, ") :]
     if etype == "extra_forbidden":
-        return DesignError(key, value, "unknown key", _allowed_keys(loc, schema))
+        return DesignError(key, value, "unknown key", _allowed_keys(loc, schema, data))
     if etype == "missing":
         return DesignError(key, None, "required key is missing", "add it to the design file")
+    if etype in ("union_tag_invalid", "union_tag_not_found"):
+        tags = (err.get("ctx") or {}).get("expected_tags", "")
+        got = value.get("type") if isinstance(value, dict) else value
+        problem = "unknown component type" if etype == "union_tag_invalid" else "needs a type"
+        return DesignError(f"{key}.type", got, problem, f"one of {tags}")
     return DesignError(key, value, msg)
+
+
+def _data_loc(data, loc) -> tuple:
+    """``loc`` without the tags pydantic inserts for a component table's ``type``."""
+    out, cur = [], data
+    for p in loc:
+        if isinstance(cur, dict) and p not in cur and cur.get("type") == p:
+            continue  # the discriminator tag, not a key of the file
+        out.append(p)
+        try:
+            cur = cur[p]
+        except (KeyError, IndexError, TypeError):
+            cur = None
+    return tuple(out)
 
 
 def _loc_part(p) -> str:
@@ -123,10 +144,27 @@ def _lookup(data, loc):
     return cur
 
 
-def _allowed_keys(loc, schema) -> str:
+def _type_field(model):
+    field = model.model_fields.get("type")
+    return field.annotation if field is not None else None
+
+
+def _models_in(ann) -> list:
+    """The pydantic models an annotation admits (through Optional, Union, Annotated)."""
+    if hasattr(ann, "model_fields"):
+        return [ann]
+    out = []
+    for a in typing.get_args(ann):
+        out += _models_in(a)
+    return out
+
+
+def _allowed_keys(loc, schema, data) -> str:
     """List the keys the schema allows in the table that holds ``loc[-1]``."""
     skip = False
+    cur = data
     for p in loc[:-1]:
+        cur = _lookup(cur, (p,))
         if isinstance(p, int) or skip:
             skip = False
             continue
@@ -134,10 +172,11 @@ def _allowed_keys(loc, schema) -> str:
         ann = field.annotation if field is not None else None
         if typing.get_origin(ann) is dict:  # [wings.NAME]: the next part is a user key
             ann, skip = typing.get_args(ann)[1], True
-        sub = next(
-            (a for a in getattr(ann, "__args__", (ann,)) if hasattr(a, "model_fields")), None
-        )
-        if sub is None:
+        subs = _models_in(ann)
+        if len(subs) > 1 and isinstance(cur, dict):  # a component table: choose by its type
+            tag = cur.get("type")
+            subs = [m for m in subs if tag in typing.get_args(_type_field(m))] or subs
+        if not subs:
             return "see docs/design-files.md"
-        schema = sub
+        schema = subs[0]
     return "allowed keys: " + ", ".join(schema.model_fields)

@@ -17,6 +17,7 @@ from wingbeat.errors import DesignError
 REPORTS: dict[str, str] = {
     "crank-drive": "wingbeat.reports.crank_drive",
     "drag-parity": "wingbeat.reports.drag_parity",
+    "vehicle": "wingbeat.reports.vehicle",
     "hybrid-actuator": "wingbeat.reports.hybrid_actuator",
 }
 """Design kind -> module with ``summary``, ``figures`` and ``datasets`` (imported on first use)."""

@@ -20,6 +20,7 @@ from wingbeat.errors import DesignError
 STUDIES: dict[str, str] = {
     "crank-drive": "wingbeat.studies.crank_drive",
     "drag-parity": "wingbeat.studies.drag_parity",
+    "vehicle": "wingbeat.studies.vehicle",
     "hybrid-actuator": "wingbeat.studies.hybrid_actuator",
 }
 """Design kind -> module with ``run`` and ``SWEEP_POINT`` (imported on first use)."""

@@ -26,12 +26,13 @@ import numpy as np
 import optimistix as optx
 
 from wingbeat.analysis.periodic import periodic_samples, transient_state
+from wingbeat.analysis.results import CONVERGED, Status
 
 __all__ = ["Calibration", "calibrate", "calibrate_multi"]
 
 
 @dataclass(frozen=True)
-class Calibration:
+class Calibration(Status):
     """Result of :func:`calibrate`: ``params`` (SI), achieved ``metrics``, ``success``, ``message``.
 
     ``success`` means every metric is within 10 × tolerance of its target. Otherwise
@@ -157,7 +158,7 @@ def calibrate_multi(
     settled = bool(sol.result == optx.RESULTS.successful)
     rel = ", ".join(f"{100 * float(e):+.2f} %" for e in np.asarray(err))
     if ok:
-        msg = ""
+        msg = CONVERGED
     elif settled:
         msg = (
             f"best fit misses the targets (relative errors {rel}): the targets are not "

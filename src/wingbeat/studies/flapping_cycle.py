@@ -19,6 +19,7 @@ import numpy as np
 import xarray as xr
 
 from wingbeat.analysis.periodic import PeriodicSolution
+from wingbeat.analysis.results import Status
 
 __all__ = [
     "FlappingCycle",
@@ -85,7 +86,7 @@ def cycle_metrics(system, time, state, period):
 
 
 @dataclass(frozen=True)
-class FlappingCycle:
+class FlappingCycle(Status):
     """One steady flapping period (SI; arrays over samples n, wings w = (left, right)).
 
     Attributes
@@ -191,8 +192,7 @@ class FlappingCycle:
             },
             attrs={
                 "period_s": self.period,
-                "success": int(self.success),
-                "message": self.message,
+                **self.status_attrs(),
                 "frame": "B: x fore, y left, z up (long axis); roll = z, yaw = x, pitch = y",
             },
         )

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from wingbeat.design.kind import kind_of
 from wingbeat.errors import AssemblyError, DesignError, WingbeatError
 from wingbeat.units import convert, split_quantity, to_si
 
@@ -332,7 +333,7 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.design.load import validate
 
-    proto = point_protocol(design["meta"]["kind"])
+    proto = point_protocol(kind_of(design))
     resolved = validate(design, "<sweep nominal>")
     model = proto.build(resolved)
     kw = _solver_kwargs(proto, resolved, spec)
@@ -367,7 +368,7 @@ def evaluate_chunk(
 
     values = spec.point_values()[start:stop]
     n = len(values)
-    proto = point_protocol(design["meta"]["kind"])
+    proto = point_protocol(kind_of(design))
     names = list(spec.metrics or proto.units)
     out = {k: np.full(n, np.nan) for k in names}
     out["success"] = np.zeros(n, bool)
@@ -453,8 +454,7 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
     """
     from wingbeat.design.load import validate
 
-    meta = design.get("meta")
-    proto = point_protocol(meta.get("kind") if isinstance(meta, dict) else None)
+    proto = point_protocol(kind_of(design))
     _check_metrics(spec, proto)
     if proto.evaluate is not None:
         for opt, value in (
@@ -464,7 +464,7 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
             if value is not None and value is not False:
                 raise DesignError(
                     opt, value,
-                    f"does not apply to {meta['kind']} designs (their orbit solver warms up on its own)",
+                    f"does not apply to {kind_of(design)} designs (their orbit solver warms up on its own)",
                     "leave it out",
                 )  # fmt: skip
     if spec.axes:  # both grid corners: a wrong key, unit or range fails here
@@ -601,7 +601,7 @@ def _part_name(c) -> str:
 def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Dataset:
     import importlib.metadata as md
 
-    proto = point_protocol(design["meta"]["kind"])
+    proto = point_protocol(kind_of(design))
     names = list(spec.metrics or proto.units)
     cols = {k: [] for k in [*names, "success", "reason"]}
     for c in chunks:
@@ -643,7 +643,7 @@ def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Datase
             )
     versions = {p: md.version(p) for p in ("wingbeat", "jax", "diffrax", "optimistix", "equinox")}
     attrs = {
-        "design_kind": design["meta"]["kind"],
+        "design_kind": kind_of(design),
         "design_source": source,
         "design_toml_json": json.dumps(design, default=str),
         "sweep_spec_json": json.dumps(asdict(spec), default=str),

@@ -1,0 +1,168 @@
+"""``[transmission]`` tables. Each builds the kinematics of its linkage (coordinates →
+wing angles, actuator deflections, flexure deflections), says what its input is
+(``rotary`` or ``linear``, matched against the actuator's output) and checks that it
+assembles over the range it will be driven through."""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+import jax.numpy as jnp
+from pydantic import Field, model_validator
+
+from wingbeat.design.fields import Quantity, Strict
+from wingbeat.dynamics.flapping import CrankSliderKinematics, DragParityKinematics, StrokeLock
+from wingbeat.dynamics.hybrid import HybridKinematics
+from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.mechanisms.crank_slider import CrankSlider
+from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
+from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
+from wingbeat.structures import Flexure, material
+
+
+class CrankSliderTable(Strict):
+    """``type = "crank-slider"``: a crank of radius R turning a rod of length l0 whose
+    slider pin drives the wing levers at distance a (Rayman et al. Fig. 5); ``h0``
+    (default l0) sets the mid-stroke. Rotary input: the crank angle."""
+
+    type: Literal["crank-slider"]
+    a: Quantity("length", gt=0)
+    crank_radius: Quantity("length", gt=0)
+    rod_length: Quantity("length", gt=0)
+    h0: Quantity("length") | None = None
+    crank_inertia: Quantity("moment_of_inertia", ge=0) = "0 kg*m**2"
+
+    input: ClassVar[str] = "rotary"
+    rotation_coordinates_optional: ClassVar[bool] = True
+
+    def mechanism(self, key: str = "transmission") -> CrankSlider:
+        """The linkage (AssemblyError naming ``key.rod_length`` if it cannot turn)."""
+        try:
+            return CrankSlider(a=self.a, crank_radius=self.crank_radius,
+                               rod_length=self.rod_length, h0=self.h0)  # fmt: skip
+        except AssemblyError as err:
+            raise AssemblyError(f"{key}.rod_length: {err}") from None
+
+    def kinematics(self, passive_rotation: bool, key: str = "transmission"):
+        """Coordinates ``θ`` (and ψ of each wing when they rotate passively)."""
+        return CrankSliderKinematics(self.mechanism(key), self.crank_inertia, 2, passive_rotation)
+
+    def flexure_stiffness(self, key: str = "transmission"):
+        """No flexures: an empty array."""
+        return jnp.zeros(0)
+
+    def constraint(self, kinematics):
+        """No constraint."""
+        return None
+
+
+class FlexureTable(Strict):
+    """``[transmission.flexure]``: one polymer flexure geometry used for every joint.
+
+    Either ``stiffness`` directly, or ``material`` + ``thickness`` + ``width`` +
+    ``length`` (κ = E w t³ / (12 l), pseudo-rigid-body model).
+    """
+
+    stiffness: Quantity("rotational_stiffness", gt=0) | None = None
+    material: str | None = None
+    thickness: Quantity("length", gt=0) | None = None
+    width: Quantity("length", gt=0) | None = None
+    length: Quantity("length", gt=0) | None = None
+    poissons_ratio: float = Field(default=0.34, ge=0, lt=0.5)
+
+    @model_validator(mode="after")
+    def _one_way(self):
+        geo = [self.material, self.thickness, self.width, self.length]
+        if self.stiffness is None and any(v is None for v in geo):
+            raise ValueError("give either stiffness, or material, thickness, width and length")
+        if self.stiffness is not None and any(v is not None for v in geo):
+            raise ValueError("give either stiffness or the flexure geometry, not both")
+        return self
+
+    def resolve(self, key: str) -> float:
+        """Rotational stiffness of one flexure [N m/rad] (DesignError naming ``key.material``)."""
+        if self.stiffness is not None:
+            return float(self.stiffness)
+        try:
+            mat = material(self.material)
+        except DesignError as err:
+            raise DesignError(f"{key}.material", err.value, err.problem, err.allowed) from None
+        return float(
+            Flexure.from_material(mat, length=self.length, width=self.width,
+                                  thickness=self.thickness,
+                                  poissons_ratio=self.poissons_ratio).stiffness
+        )  # fmt: skip
+
+
+class BalanceBarTable(Strict):
+    """``type = "balance-bar-differential"``: wingbeat's construction of the Drag PARITy
+    differential (docs/models.md): an output crank of ``crank_length`` per wing, couplers
+    and a balance bar of half-length ``bar_half_length`` whose rotation q2 lets the two
+    strokes differ. ``lock = true`` imposes φ_L = φ_R (a conventional transmission) by a
+    Lagrange multiplier. Linear input: the actuator tip. The wings must rotate passively."""
+
+    type: Literal["balance-bar-differential"]
+    crank_length: Quantity("length", gt=0)
+    coupler_length: Quantity("length", gt=0)
+    bar_half_length: Quantity("length", gt=0)
+    flexure: FlexureTable
+    lock: bool = False
+
+    input: ClassVar[str] = "linear"
+    rotation_coordinates_optional: ClassVar[bool] = False
+
+    def linkage(self) -> BalanceBarDifferential:
+        """The linkage."""
+        return BalanceBarDifferential(self.crank_length, self.coupler_length, self.bar_half_length)
+
+    def kinematics(self, passive_rotation: bool, key: str = "transmission"):
+        """Coordinates ``(x, q2, ψ_L, ψ_R)``; the linkage must assemble over ±0.75 ℓ of
+        actuator travel with a small bar rotation (AssemblyError naming ``key.crank_length``)."""
+        tr = self.linkage()
+        reach = 0.75 * self.crank_length
+        tr.check_assembly((-reach, reach), (-0.05, 0.05), key=f"{key}.crank_length")
+        return DragParityKinematics(tr)
+
+    def flexure_stiffness(self, key: str = "transmission"):
+        """Stiffness of each of the seven joints [N m/rad]."""
+        return jnp.full(len(FLEXURE_NAMES), 1.0) * self.flexure.resolve(f"{key}.flexure")
+
+    def constraint(self, kinematics):
+        """``φ_L − φ_R = 0`` if ``lock``."""
+        return StrokeLock(kinematics) if self.lock else None
+
+
+class HybridFourBarTable(Strict):
+    """``type = "hybrid-four-bar"``: the hybrid power-control transmission (Finio et al.
+    Fig. 2c): link lengths L1–L4, the control input δ2 held at ``delta2``, and the range
+    of the power input δ1 it must assemble over. Linear input: δ1."""
+
+    type: Literal["hybrid-four-bar"]
+    L1: Quantity("length", gt=0)
+    L2: Quantity("length", gt=0)
+    L3: Quantity("length", gt=0)
+    L4: Quantity("length", gt=0)
+    delta2: Quantity("length") = "0 m"
+    delta1_range: Quantity("length", gt=0) = "300 um"
+
+    input: ClassVar[str] = "linear"
+    rotation_coordinates_optional: ClassVar[bool] = True
+
+    def kinematics(self, passive_rotation: bool, key: str = "transmission"):
+        """Coordinates ``δ1`` (and ψ_L, ψ_R when the wings rotate passively); the linkage
+        must assemble for |δ1| ≤ ``delta1_range`` at ``delta2`` (AssemblyError naming it)."""
+        tr = HybridTransmission(self.L1, self.L2, self.L3, self.L4)
+        r = self.delta1_range
+        tr.check_assembly((-r, r), (self.delta2, self.delta2), key=key)
+        return HybridKinematics(tr, self.delta2, passive_rotation=passive_rotation)
+
+    def flexure_stiffness(self, key: str = "transmission"):
+        """No flexures (ideal pins, as in the paper's kinematics)."""
+        return jnp.zeros(0)
+
+    def constraint(self, kinematics):
+        """No constraint."""
+        return None
+
+
+__all__ = ["BalanceBarTable", "CrankSliderTable", "FlexureTable", "HybridFourBarTable"]

@@ -1,0 +1,208 @@
+"""``[wings]`` tables: the wing (the same on both sides, mirrored) and how it rotates.
+
+Geometry and mass come from a ``rectangular-plate`` (span, chord, thickness, material or
+mass, where the hinge sits) or an ``inertia-table`` (the inertia tensor and the
+aerodynamic moment coefficients measured or computed elsewhere, as in the Drag PARITy
+paper's Table I). ``[wings.rotation]`` says what ψ is:
+
+- ``passive`` — ψ is a coordinate: the wing turns on a compliant hinge of
+  ``hinge_stiffness`` under its inertial and aerodynamic loads;
+- ``fixed`` — ψ = 0: the wing stands at 90° angle of attack (no coordinate);
+- ``correlated`` — no coordinate: the angle of attack follows the stroke angle
+  (``mid_stroke_angle_of_attack`` at φ = 0 rising to ``end_stroke_angle_of_attack`` at
+  ±``reference_amplitude``), and the wing has inertia about the stroke axis only
+  (the 1-DOF model of Finio et al.).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, ClassVar, Literal, Union
+
+import jax.numpy as jnp
+import numpy as np
+from pydantic import Field, model_validator
+
+from wingbeat.aero.correlated import RotationCorrelation
+from wingbeat.aero.passive import PassiveAeroIntegrals
+from wingbeat.design.fields import Quantity, Strict
+from wingbeat.dynamics.flapping import Wing
+from wingbeat.errors import DesignError
+from wingbeat.geometry import Rectangular
+from wingbeat.structures import material
+
+
+class PassiveRotation(Strict):
+    """``type = "passive"``: a compliant hinge on the wing's hinge line (y_W = 0)."""
+
+    type: Literal["passive"]
+    hinge_stiffness: Quantity("rotational_stiffness", gt=0)
+    rest_angle: Quantity("angle") = "0 deg"
+
+    coordinates: ClassVar[bool] = True
+
+
+class FixedRotation(Strict):
+    """``type = "fixed"``: the wing does not rotate (ψ = 0, 90° angle of attack)."""
+
+    type: Literal["fixed"]
+
+    coordinates: ClassVar[bool] = False
+
+
+class CorrelatedRotation(Strict):
+    """``type = "correlated"``: the angle of attack is a function of the stroke angle."""
+
+    type: Literal["correlated"]
+    mid_stroke_angle_of_attack: Quantity("angle", gt=0) = "45 deg"
+    end_stroke_angle_of_attack: Quantity("angle", gt=0) = "90 deg"
+    reference_amplitude: Quantity("angle", gt=0)
+
+    coordinates: ClassVar[bool] = False
+
+    @model_validator(mode="after")
+    def _range(self):
+        for key in ("mid_stroke_angle_of_attack", "end_stroke_angle_of_attack"):
+            if getattr(self, key) > np.pi / 2 + 1e-12:
+                raise ValueError(f"{key} must be at most 90 deg")
+        return self
+
+    def correlation(self) -> RotationCorrelation:
+        """α(φ)."""
+        return RotationCorrelation(self.reference_amplitude, self.mid_stroke_angle_of_attack,
+                                   self.end_stroke_angle_of_attack)  # fmt: skip
+
+
+ROTATIONS = {
+    "passive": PassiveRotation,
+    "fixed": FixedRotation,
+    "correlated": CorrelatedRotation,
+}
+"""``[wings.rotation]`` types: the one place a rotation model is registered."""
+
+Rotation = Annotated[Union[tuple(ROTATIONS.values())], Field(discriminator="type")]  # noqa: UP007
+
+
+def _stroke_inertia_only(inertia: np.ndarray) -> np.ndarray:
+    """A slender-rod tensor with the wing's stroke inertia: ``T = ½ I φ̇²`` for any ψ."""
+    i = float(inertia[1, 1])
+    return np.diag([0.0, i, i])
+
+
+def _wing(inertia, mass, center, rotation, aero) -> Wing:
+    if rotation.type == "correlated":
+        inertia, mass = _stroke_inertia_only(inertia), 0.0
+    passive = rotation.type == "passive"
+    return Wing(
+        inertia_W=jnp.asarray(inertia),
+        mass=float(mass),
+        center_W=jnp.asarray(center),
+        hinge_stiffness=rotation.hinge_stiffness if passive else 0.0,
+        aero=aero,
+        hinge_rest_angle=rotation.rest_angle if passive else 0.0,
+    )
+
+
+class RectangularPlateTable(Strict):
+    """``type = "rectangular-plate"``: a flat rectangular sheet.
+
+    ``root_offset`` is the root's distance from the stroke axis; the hinge line (the
+    rotation axis x_W) lies ``hinge_offset`` behind the leading edge (0: on the leading
+    edge). Mass: ``mass``, or ``material`` (density from the material table) ×
+    ``thickness`` × area. ``extra_inertia`` adds to the inertia about the stroke axis
+    (a gripper).
+    """
+
+    type: Literal["rectangular-plate"]
+    span: Quantity("length", gt=0)
+    chord: Quantity("length", gt=0)
+    thickness: Quantity("length", gt=0)
+    material: str | None = None
+    mass: Quantity("mass", gt=0) | None = None
+    root_offset: Quantity("length", ge=0) = "0 m"
+    hinge_offset: Quantity("length", ge=0) = "0 m"
+    extra_inertia: Quantity("moment_of_inertia", ge=0) = "0 kg*m**2"
+    rotation: Rotation
+
+    @model_validator(mode="after")
+    def _mass_or_material(self):
+        if (self.mass is None) == (self.material is None):
+            raise ValueError("give mass or material (one of them)")
+        if self.hinge_offset > self.chord:
+            raise ValueError("hinge_offset must lie on the chord (at most the chord)")
+        return self
+
+    def planform(self) -> Rectangular:
+        """The outline in wing axes (leading edge at y_W = −hinge_offset)."""
+        return Rectangular(span=self.span, chord=self.chord, root_offset=self.root_offset,
+                           leading_edge_offset=-self.hinge_offset)  # fmt: skip
+
+    def density(self, key: str = "wings") -> float:
+        """Areal density [kg/m²] (DesignError naming ``key.material`` if unknown)."""
+        if self.mass is not None:
+            return self.mass / (self.span * self.chord)
+        try:
+            return material(self.material).density * self.thickness
+        except DesignError as err:
+            raise DesignError(f"{key}.material", err.value, err.problem, err.allowed) from None
+
+    def aero_integrals(self) -> PassiveAeroIntegrals:
+        """Blade-element integrals of the outline (passive-rotation aerodynamics)."""
+        return PassiveAeroIntegrals.from_planform(self.planform())
+
+    def build(self, aero, key: str = "wings") -> Wing:
+        """The numerical wing, with ``aero`` as its aerodynamic model."""
+        props = self.planform().mass_properties(areal_density=self.density(key),
+                                                thickness=self.thickness)  # fmt: skip
+        inertia = np.array(props.inertia_W, dtype=float)
+        inertia[1, 1] += self.extra_inertia
+        return _wing(inertia, props.mass, props.center_W, self.rotation, aero)
+
+
+class InertiaTableWing(Strict):
+    """``type = "inertia-table"``: a wing given by its inertia about the W origin and its
+    aerodynamic moment coefficients (``q_span = ½ρ∫c r³ dr``, ``q_hinge = ½ρ∫c² r² dr``,
+    ``q_rotation``), as in the Drag PARITy paper's Table I. ``inertia_yy`` defaults to
+    ``inertia_zz − inertia_xx`` (a flat plate); mass and centre from the equivalent
+    rectangle of q_span and q_hinge. Works with the ``passive-rotation`` aerodynamics."""
+
+    type: Literal["inertia-table"]
+    inertia_xx: Quantity("moment_of_inertia", gt=0)
+    inertia_yy: Quantity("moment_of_inertia", gt=0) | None = None
+    inertia_zz: Quantity("moment_of_inertia", gt=0)
+    inertia_xy: Quantity("moment_of_inertia") = "0 kg*m**2"
+    q_span: Quantity("moment_of_inertia", gt=0)
+    q_hinge: Quantity("moment_of_inertia", gt=0)
+    q_rotation: Quantity("moment_of_inertia", gt=0)
+    mass: Quantity("mass", gt=0) | None = None
+    rotation: Rotation
+
+    def tensor(self, key: str = "wings") -> np.ndarray:
+        """The inertia tensor [kg m²] (DesignError naming the key if it is not a real body)."""
+        iyy = self.inertia_yy if self.inertia_yy is not None else self.inertia_zz - self.inertia_xx
+        if iyy <= 0:
+            raise DesignError(f"{key}.inertia_zz", self.inertia_zz,
+                              "must exceed inertia_xx for a flat wing")  # fmt: skip
+        t = np.array([[self.inertia_xx, self.inertia_xy, 0], [self.inertia_xy, iyy, 0],
+                      [0, 0, self.inertia_zz]])  # fmt: skip
+        if np.linalg.eigvalsh(t).min() <= 0:
+            raise DesignError(
+                f"{key}.inertia_xy", self.inertia_xy,
+                "makes the inertia tensor indefinite (not a real body)",
+                f"|inertia_xy| < sqrt(inertia_xx·inertia_yy) = {np.sqrt(self.inertia_xx * iyy):.3g} kg*m**2",
+            )  # fmt: skip
+        return t
+
+    def aero_integrals(self, rho: float) -> PassiveAeroIntegrals:
+        """Integrals from the moment coefficients at air density ``rho``."""
+        return PassiveAeroIntegrals.from_moment_coefficients(self.q_span, self.q_hinge,
+                                                             self.q_rotation, rho)  # fmt: skip
+
+    def build(self, aero, rho: float, key: str = "wings") -> Wing:
+        """The numerical wing, with ``aero`` as its aerodynamic model."""
+        from wingbeat.aero.passive import equivalent_rectangle
+
+        t = self.tensor(key)
+        rect = equivalent_rectangle(self.q_span, self.q_hinge, rho)
+        chord = rect.chord_length
+        mass = self.mass if self.mass is not None else 3.0 * self.inertia_xx / chord**2
+        return _wing(t, mass, np.array([rect.span / 2, chord / 2, 0.0]), self.rotation, aero)

@@ -1,0 +1,173 @@
+"""The study of a composable vehicle design: its periodic steady state, the cycle's wing
+motion, airframe loads, actuator outputs and power balance.
+
+Forced or autonomous follows from the system (:attr:`FlappingSystem.autonomous`, i.e.
+the drive): a forced vehicle is solved by
+:func:`~wingbeat.analysis.periodic.periodic_steady_state` at the drive's period, an
+autonomous one (a DC supply) by :func:`~wingbeat.analysis.periodic.periodic_orbit` with
+the period unknown and the crank angle advancing 2π per cycle. :func:`run` returns a
+frozen :class:`VehicleRun`; :mod:`wingbeat.reports.vehicle` turns it into files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wingbeat.analysis.periodic import (
+    PeriodicSolution,
+    arrays_as_leaves,
+    periodic_orbit,
+    periodic_steady_state,
+)
+from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.studies.flapping_cycle import FlappingCycle, flapping_cycle
+
+__all__ = ["SWEEP_POINT", "VehicleRun", "cycle_outputs", "run", "solve"]
+
+
+@dataclass(frozen=True)
+class VehicleRun:
+    """All results of one vehicle run (SI).
+
+    Attributes
+    ----------
+    resolved : ResolvedVehicle
+        The design and system the results were computed for.
+    solution : PeriodicSolution
+    cycle : FlappingCycle
+        Wing motion and airframe loads over the steady period.
+    outputs : dict name -> array (n,) or (n, k)
+        The system's outputs (actuator current, torque, force …; aerodynamic stroke
+        torque) at the cycle's samples.
+    power : dict name -> array (n,)
+        ``actuator``, ``aero`` and ``stored`` power over the cycle [W].
+    """
+
+    resolved: ResolvedVehicle
+    solution: PeriodicSolution
+    cycle: FlappingCycle
+    outputs: dict
+    power: dict
+
+    @property
+    def success(self) -> bool:
+        """The steady state converged."""
+        return self.solution.success
+
+    @property
+    def message(self) -> str:
+        """The solver's message."""
+        return self.solution.message
+
+    @property
+    def power_balance_residual(self) -> float:
+        """``|mean(P_actuator + P_aero)| / mean|P_actuator|`` over the cycle [-]: the stored
+        energy returns to its start over a period, so this is 0 up to integration and
+        quadrature error (trapezoid on the samples)."""
+        t = np.asarray(self.cycle.time)
+        pa, pq = np.asarray(self.power["actuator"]), np.asarray(self.power["aero"])
+        net = np.trapezoid(pa + pq, t)
+        return float(abs(net) / np.trapezoid(np.abs(pa), t))
+
+
+def solve(system, solver) -> PeriodicSolution:
+    """The periodic steady state of a vehicle system with the design's ``[solver]`` settings."""
+    kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
+              rtol=solver.rtol, atol=solver.rtol * 1e-3)  # fmt: skip
+    if system.autonomous:
+        return periodic_orbit(system, system.initial_state(), float(system.period_guess()),
+                              shift=jnp.asarray(system.shift), **kw)  # fmt: skip
+    return periodic_steady_state(system, system.initial_state(), **kw)
+
+
+@eqx.filter_jit
+def _outputs(system, ts, ys):
+    outs = jax.vmap(system.outputs)(ts, ys)
+    power = jax.vmap(system.power_balance)(ts, ys)
+    return outs, power
+
+
+def cycle_outputs(system, solution: PeriodicSolution) -> tuple[dict, dict]:
+    """The system's outputs and power balance at a solution's samples (numpy arrays)."""
+    outs, power = _outputs(system, jnp.asarray(solution.time), jnp.asarray(solution.state))
+    return ({k: np.asarray(v) for k, v in outs.items()},
+            {k: np.asarray(v) for k, v in power.items()})  # fmt: skip
+
+
+def run(resolved: ResolvedVehicle, progress=None) -> VehicleRun:
+    """Steady state, cycle metrics, outputs and power balance of a vehicle design.
+
+    Parameters
+    ----------
+    resolved : ResolvedVehicle
+    progress : callable(str) or None
+        Called with a short status message before each step.
+    """
+    say = progress or (lambda _msg: None)
+    system = arrays_as_leaves(resolved.system)
+    say("autonomous periodic orbit" if system.autonomous else "periodic steady state")
+    sol = solve(system, resolved.design.solver)
+    say("cycle metrics")
+    cycle = flapping_cycle(system, sol)
+    outputs, power = cycle_outputs(system, sol)
+    return VehicleRun(resolved, sol, cycle, outputs, power)
+
+
+# ----------------------------------------------------------------------------------------
+# sweep point (wingbeat sweep)
+# ----------------------------------------------------------------------------------------
+def _sweep_model(resolved: ResolvedVehicle):
+    from wingbeat.errors import DesignError
+
+    if resolved.system.autonomous:
+        raise DesignError(
+            "drive.type", resolved.design.drive.type,
+            "sweeps of composable designs are forced-only for now (an autonomous vehicle's "
+            "orbit solver is not batched yet)", 'a "sinusoid" drive',
+        )  # fmt: skip
+    return arrays_as_leaves(resolved.system)
+
+
+def _sweep_metrics(model, ts, ys):
+    """Steady-period metrics (SI; jittable)."""
+    from wingbeat.studies.flapping_cycle import cycle_metrics
+
+    m = cycle_metrics(model, ts, ys, ts[-1])
+    loads = jax.vmap(model.body_loads)(ts, ys)
+    f = jnp.mean(loads["force_B"][:-1], axis=0)
+    power = jax.vmap(model.power_balance)(ts, ys)
+    out = {}
+    for i, side in enumerate(("left", "right")):
+        out[f"stroke_pp_{side}"] = m["stroke_pp"][i]
+        out[f"rotation_amplitude_{side}"] = m["rotation_amplitude"][i]
+        out[f"mean_lift_{side}"] = f[i, 2]
+    out["mean_actuator_power"] = jnp.mean(power["actuator"][:-1])
+    return out
+
+
+def _sweep_point():
+    from wingbeat.studies.sweep import PointProtocol
+
+    units = {}
+    for side in ("left", "right"):
+        units |= {f"stroke_pp_{side}": "rad", f"rotation_amplitude_{side}": "rad",
+                  f"mean_lift_{side}": "N"}  # fmt: skip
+    units |= {"mean_actuator_power": "W", "max_floquet_multiplier": "1"}
+
+    def solver(resolved):
+        s = resolved.design.solver
+        return {"transient_periods": s.transient_periods, "n_samples": s.samples_per_period,
+                "rtol": s.rtol, "atol": s.rtol * 1e-3}  # fmt: skip
+
+    return PointProtocol(build=_sweep_model, y_guess=lambda model: model.initial_state(),
+                         metrics=_sweep_metrics, units=units, solver=solver)  # fmt: skip
+
+
+SWEEP_POINT = _sweep_point()
+"""How ``wingbeat sweep`` evaluates a forced composable design: its steady cycle's stroke,
+rotation and lift per wing and the mean actuator power."""
