@@ -199,6 +199,8 @@ def test_power_balance_along_simulated_trajectory(transient):
 def test_cycle_energy_balance(orbit):
     o = orbit
     assert o.success
+    # the result carries the operating point it was computed at
+    assert o.voltage == VOLTAGE and o.to_xarray().attrs["voltage_V"] == VOLTAGE
     wd = o.theta_dot
     p_in = VOLTAGE * o.current
     losses = o.current**2 * R_M + B_M * o.motor_speed**2 + N_W * o.aero_torque * o.phi_dot

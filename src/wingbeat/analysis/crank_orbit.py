@@ -50,7 +50,8 @@ class Trajectory(Status):
     ----------
     time : [s]; theta : crank angle [rad]; theta_dot : [rad/s]; phi : flapping angle [rad];
     phi_dot : [rad/s]; phi_ddot : [rad/s²]; current : [A]; motor_torque : electromagnetic [N m];
-    motor_speed : [rad/s]; success : bool; message : str.
+    motor_speed : [rad/s]; success : bool; message : str; voltage : the motor voltage it was
+    computed at [V]; gear_ratio : N_g it was computed with [-].
     """
 
     time: np.ndarray
@@ -64,11 +65,16 @@ class Trajectory(Status):
     motor_speed: np.ndarray
     success: bool
     message: str
+    voltage: float = float("nan")
+    gear_ratio: float = float("nan")
 
     def to_xarray(self) -> xr.Dataset:
         """Dataset over ``time`` with SI variables and their units as attributes."""
         return _to_dataset(
-            self, "time", _TRAJ_UNITS, {"success": int(self.success), "message": self.message}
+            self,
+            "time",
+            _TRAJ_UNITS,
+            {**self.status_attrs(), "voltage_V": self.voltage, "gear_ratio": self.gear_ratio},
         )
 
 
@@ -93,6 +99,10 @@ class PeriodicOrbit(Status):
     crank_angle, time, theta_dot, phi, phi_dot, phi_ddot, current, motor_torque, motor_speed,
     aero_torque : np.ndarray, shape (n,)
         Samples over one cycle [rad, s, rad/s, rad, rad/s, rad/s², A, N m, rad/s, N m].
+    voltage : float
+        The motor voltage the orbit was computed at [V] (the model's, not the design's).
+    gear_ratio : float
+        The gear ratio N_g it was computed with [-].
     """
 
     success: bool
@@ -111,6 +121,8 @@ class PeriodicOrbit(Status):
     motor_torque: np.ndarray
     motor_speed: np.ndarray
     aero_torque: np.ndarray
+    voltage: float = float("nan")
+    gear_ratio: float = float("nan")
 
     @property
     def stable(self) -> bool:
@@ -160,6 +172,8 @@ class PeriodicOrbit(Status):
             "residual": self.residual,
             "iterations": self.iterations,
             "floquet_multiplier": self.floquet_multiplier,
+            "voltage_V": self.voltage,
+            "gear_ratio": self.gear_ratio,
         }
         return _to_dataset(self, "crank_angle", _ORBIT_UNITS, attrs)
 
@@ -191,6 +205,11 @@ def _to_dataset(result, dim: str, units: dict, attrs: dict) -> xr.Dataset:
     )
     ds.attrs.update(attrs)
     return ds
+
+
+def _inputs(model: CrankDrive) -> dict:
+    """The operating point a result was computed at (carried by the result)."""
+    return {"voltage": float(model.voltage), "gear_ratio": float(model.gear_ratio)}
 
 
 def _signals(model: CrankDrive, theta, theta_dot):
@@ -269,6 +288,7 @@ def simulate(
         success=ok,
         message=COMPLETED if ok else "integration failed (step size or step count limit)",
         **sig,
+        **_inputs(model),
     )
 
 
@@ -454,7 +474,7 @@ def crank_steady_state(
             success=False, message=msg, period=float("nan"), residual=rel_res,
             iterations=int(iters), floquet_multiplier=mu, crank_angle=np.asarray(thetas),
             time=nan, theta_dot=nan, phi=nan, phi_dot=nan, phi_ddot=nan, current=nan, motor_torque=nan,
-            motor_speed=nan, aero_torque=nan,
+            motor_speed=nan, aero_torque=nan, **_inputs(model),
         )  # fmt: skip
     zs = np.asarray(_sample_orbit(model, jnp.asarray(omega), float(theta0), thetas, rtol, atol))
     time, theta_dot = zs[:, 0], zs[:, 1]
@@ -471,6 +491,7 @@ def crank_steady_state(
         theta_dot=theta_dot,
         aero_torque=np.asarray(model.aero_torque(thetas, theta_dot)),
         **sig,
+        **_inputs(model),
     )
 
 

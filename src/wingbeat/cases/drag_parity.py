@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from wingbeat.cases.apparatus import Row
+from wingbeat.studies.calibration import CalibratedKey
 from wingbeat.studies.drag_parity import DragParityRun, yaw_reduction_pct
 from wingbeat.studies.flapping_cycle import ROLL, YAW
 
@@ -28,6 +29,12 @@ PAPER = {
     "drive_frequency_hz": 110.0,
     "transmission_ratio_rad_per_m_family": 2666.0,  # [S] typical of this family, not stated
 }
+
+#: The design-file keys :func:`calibrate` solves for, in the order of its ``params``.
+CALIBRATED = (
+    CalibratedKey("hinge.stiffness", "N*m/rad", "uN*m/rad", 4),
+    CalibratedKey("transmission.crank_length", "m", "mm", 5),
+)
 
 #: Calibration targets (Uncut, PARITy, mean of the two wings) and their tolerance bands
 #: from the issue: stroke 90–110° peak to peak, rotation amplitude 50–70°, lag 70–110°.
@@ -132,8 +139,7 @@ def calibrate(resolved=None, params0=None, verbose=True):
     Solves (mean over the two wings) stroke peak to peak = 100° and rotation amplitude
     = 60° for (hinge stiffness [N m/rad], crank length [m]) by Newton's method with
     autodiff Jacobians (:func:`wingbeat.studies.calibration.calibrate`). Everything
-    else comes from the case file. Prints the TOML lines to paste into
-    ``drag_parity.toml``; returns the :class:`~wingbeat.studies.calibration.Calibration`.
+    else comes from the case file. Prints what it achieved; returns the :class:`~wingbeat.studies.calibration.Calibration`.
     Takes a few minutes (``wingbeat calibrate drag-parity``).
     """
     import equinox as eqx
@@ -179,17 +185,12 @@ def calibrate(resolved=None, params0=None, verbose=True):
         scale=np.concatenate([q_scale, w * q_scale]),
     )  # fmt: skip
     if verbose:
-        print(calibration_toml(result))
+        print(calibration_note(result))
     return result
 
 
-def calibration_toml(result) -> str:
-    """The calibrated values as TOML lines for ``drag_parity.toml``, with the achieved metrics."""
-    kh, ell = result.params
+def calibration_note(result) -> str:
+    """What the calibration achieved, for the calibrated file's header and the CLI."""
     pp, amp = np.degrees(result.metrics)
-    return (
-        f"# calibrated: Uncut PARITy stroke {pp:.2f} deg pp, rotation ±{amp:.2f} deg "
-        f"({result.message or 'converged'})\n"
-        f'[hinge]\nstiffness = "{kh * 1e6:.4f} uN*m/rad"\n'
-        f'[transmission]\ncrank_length = "{ell * 1e3:.5f} mm"'
-    )
+    return (f"calibrated by `wingbeat calibrate drag-parity`: Uncut PARITy stroke {pp:.2f} deg pp, "
+            f"rotation ±{amp:.2f} deg ({result.message})")  # fmt: skip

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from wingbeat.cases.apparatus import Row
+from wingbeat.studies.calibration import CalibratedKey
 from wingbeat.studies.hybrid_actuator import (
     HybridRun,
     amplitude_difference,
@@ -24,6 +25,12 @@ from wingbeat.studies.hybrid_actuator import (
 )
 
 MN_MM = 1e6  # N m -> mN mm
+
+#: The design-file keys :func:`calibrate` solves for, in the order of its ``params``.
+CALIBRATED = (
+    CalibratedKey("wing.marker_mass", "kg", "mg", 4),
+    CalibratedKey("actuator.force_amplitude", "N", "mN", 4),
+)
 
 PAPER = {
     "L1_um": 400.0,
@@ -134,7 +141,7 @@ def calibrate(resolved=None, params0=None, verbose=True):
     30 Hz" — the vertex of the parabola through the amplitudes at 28, 30 and 32 Hz —
     and "δ1 amplitude 300 µm at 30 Hz" for (marker mass [kg], force amplitude [N]) with
     :func:`wingbeat.studies.calibration.calibrate_multi`. Everything else comes from
-    the case file. Prints the TOML lines to paste into ``hybrid_actuator.toml``; returns
+    the case file. Prints what it achieved; returns
     the :class:`~wingbeat.studies.calibration.Calibration`. About 5 minutes on 2 cores
     (``wingbeat calibrate hybrid-actuator``).
     """
@@ -186,17 +193,12 @@ def calibrate(resolved=None, params0=None, verbose=True):
         transient_periods=max(d.solver.transient_periods, 10), scale=np.array([a, w * a]),
     )  # fmt: skip
     if verbose:
-        print(calibration_toml(result))
+        print(calibration_note(result))
     return result
 
 
-def calibration_toml(result) -> str:
-    """The calibrated values as TOML lines for ``hybrid_actuator.toml``, with the achieved metrics."""
-    m, f = result.params
+def calibration_note(result) -> str:
+    """What the calibration achieved, for the calibrated file's header and the CLI."""
     peak, d1 = result.metrics
-    return (
-        f"# calibrated: stroke-amplitude peak at {peak:.2f} Hz, delta1 amplitude "
-        f"{d1 * 1e6:.1f} um at 30 Hz ({result.message or 'converged'})\n"
-        f'[wing]\nmarker_mass = "{m * 1e6:.4f} mg"\n'
-        f'[actuator]\nforce_amplitude = "{f * 1e3:.4f} mN"'
-    )
+    return (f"calibrated by `wingbeat calibrate hybrid-actuator`: stroke-amplitude peak at "
+            f"{peak:.2f} Hz, delta1 amplitude {d1 * 1e6:.1f} um at 30 Hz ({result.message})")  # fmt: skip

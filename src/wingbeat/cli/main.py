@@ -126,8 +126,16 @@ def run_cmd(
 @app.command("calibrate")
 def calibrate_cmd(
     case: Annotated[str, typer.Argument(help="Bundled case name.")],
+    write: Annotated[
+        Path | None,
+        typer.Option(
+            "--write",
+            help="Write the case's design file with the calibrated values "
+            "to this new file (comments and every other value kept).",
+        ),
+    ] = None,
 ) -> None:
-    """Rerun a case's calibration of the values its paper leaves out; prints TOML lines."""
+    """Rerun a case's calibration of the values its paper leaves out (by design-file keys)."""
     from wingbeat.cases import CASES
 
     if case not in CASES:
@@ -135,9 +143,26 @@ def calibrate_cmd(
     mod = CASES[case].load_module()
     if not hasattr(mod, "calibrate"):
         raise _fail(DesignFileError(f"{case}: this case has no calibrated values"))
-    with _err.status(f"{case}: calibrating (a few minutes)…"):
+    if write is not None and (write.exists() or not write.parent.is_dir()):
+        what = (
+            "exists (choose a new file)" if write.exists() else "is in a folder that does not exist"
+        )
+        raise _fail(DesignFileError(f"--write: {write} {what}"))
+    from wingbeat.studies.calibration import calibrated_design, calibrated_values
+
+    with _err.status(f"{case}: calibrating {', '.join(k.key for k in mod.CALIBRATED)} (minutes)…"):
         result = mod.calibrate(verbose=False)
-    print(mod.calibration_toml(result))
+    note = mod.calibration_note(result)
+    print(note)
+    for key, literal in calibrated_values(mod.CALIBRATED, result.params).items():
+        print(f"{key} = {literal}")
+    if write is not None:
+        text = calibrated_design(CASES[case].design_path.read_text(), mod.CALIBRATED,
+                                 result.params, note)  # fmt: skip
+        tmp = write.with_name(write.name + ".tmp")
+        tmp.write_text(text)
+        os.replace(tmp, write)
+        print(f"{write}: written")
     if not result.success:
         raise typer.Exit(code=1)
 

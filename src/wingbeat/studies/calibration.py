@@ -28,7 +28,14 @@ import optimistix as optx
 from wingbeat.analysis.periodic import periodic_samples, transient_state
 from wingbeat.analysis.results import CONVERGED, Status
 
-__all__ = ["Calibration", "calibrate", "calibrate_multi"]
+__all__ = [
+    "CalibratedKey",
+    "Calibration",
+    "calibrate",
+    "calibrate_multi",
+    "calibrated_design",
+    "calibrated_values",
+]
 
 
 @dataclass(frozen=True)
@@ -173,3 +180,37 @@ def calibrate_multi(
         success=ok,
         message=msg,
     )
+
+
+@dataclass(frozen=True)
+class CalibratedKey:
+    """A design-file key a calibration solves for: its dotted ``key``, the SI unit of the
+    calibrated parameter, and the unit and decimals it is written with."""
+
+    key: str
+    si_unit: str
+    unit: str
+    decimals: int = 4
+
+
+def calibrated_values(keys: tuple[CalibratedKey, ...], params) -> dict[str, str]:
+    """The calibrated ``params`` (SI, in the order of ``keys``) as design-file literals,
+    e.g. ``{"hinge.stiffness": '"4.2290 uN*m/rad"'}``."""
+    from wingbeat.units import convert
+
+    out = {}
+    for k, p in zip(keys, np.asarray(params, dtype=float), strict=True):
+        v = convert(float(p), k.si_unit, k.unit, k.key)
+        out[k.key] = f'"{v:.{k.decimals}f} {k.unit}"'
+    return out
+
+
+def calibrated_design(text: str, keys: tuple[CalibratedKey, ...], params, note: str = "") -> str:
+    """A design file's text with the calibrated values written at their keys (comments,
+    order and every other value kept), plus a comment line saying what was calibrated."""
+    from wingbeat.design.toml_edit import set_values
+
+    out = set_values(text, calibrated_values(keys, params))
+    if note:
+        out = f"# {note}\n" + out
+    return out

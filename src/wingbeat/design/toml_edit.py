@@ -1,0 +1,72 @@
+"""Set values in a TOML design file's text, keeping its comments, order and layout.
+
+``set_values(text, {"hinge.stiffness": '"4.2290 uN*m/rad"'})`` replaces the value of
+``stiffness`` under the ``[hinge]`` header (or adds the line right after the header when
+the key is not there yet) and leaves every other line, comment and blank line as it was.
+The result is checked to parse and to hold the new values. Keys must live in a
+``[table]`` header of their own (``a.b.c`` → header ``[a.b]``, key ``c``) or at the top
+level; a key inside an inline table or an array of tables raises ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+
+_HEADER = re.compile(r"^\s*\[([^\[\]]+)\]\s*(#.*)?$")
+
+
+def _split_value_comment(rest: str) -> tuple[str, str]:
+    """Split ``'"4.2 uN*m/rad"   # note'`` into the value and the trailing comment."""
+    in_str, quote = False, ""
+    for i, ch in enumerate(rest):
+        if in_str:
+            if ch == quote:
+                in_str = False
+        elif ch in "\"'":
+            in_str, quote = True, ch
+        elif ch == "#":
+            return rest[:i].rstrip(), rest[i:]
+    return rest.rstrip(), ""
+
+
+def set_values(text: str, values: dict[str, str]) -> str:
+    """Return ``text`` with each dotted key set to the TOML literal given (e.g. ``'"2 mm"'``)."""
+    lines = text.splitlines(keepends=True)
+    for key, literal in values.items():
+        table, _, leaf = key.rpartition(".")
+        start, end = 0, len(lines)
+        if table:
+            hdr = [
+                i
+                for i, ln in enumerate(lines)
+                if (m := _HEADER.match(ln)) and m.group(1).strip() == table
+            ]
+            if not hdr:
+                raise ValueError(f"{key}: no [{table}] table in the file")
+            start = hdr[0] + 1
+        nxt = [
+            i
+            for i in range(start, len(lines))
+            if _HEADER.match(lines[i]) or lines[i].lstrip().startswith("[[")
+        ]
+        end = nxt[0] if nxt else len(lines)
+        pat = re.compile(rf"^(\s*{re.escape(leaf)}\s*=\s*)(.*?)(\r?\n)?$")
+        for i in range(start, end):
+            m = pat.match(lines[i])
+            if m:
+                value, comment = _split_value_comment(m.group(2))
+                gap = " " * max(1, len(m.group(2)) - len(value) - len(comment)) if comment else ""
+                lines[i] = f"{m.group(1)}{literal}{gap}{comment}{m.group(3) or ''}"
+                break
+        else:
+            lines.insert(start, f"{leaf} = {literal}\n")
+    out = "".join(lines)
+    data = tomllib.loads(out)
+    for key, literal in values.items():
+        cur = data
+        for part in key.split("."):
+            cur = cur[part]
+        if cur != tomllib.loads(f"v = {literal}")["v"]:
+            raise ValueError(f"{key}: could not be set in the file's text")
+    return out

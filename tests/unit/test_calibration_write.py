@@ -1,0 +1,64 @@
+"""``wingbeat calibrate CASE --write FILE``: calibrated values written at their design keys.
+
+The solve itself takes minutes and is not rerun here; what is checked is the path from
+calibrated parameters (SI) to a design file: every other line is kept byte for byte, the
+file validates, and it holds the new values at the declared keys.
+"""
+
+from __future__ import annotations
+
+import difflib
+import subprocess
+import sys
+import tomllib
+
+import pytest
+
+from wingbeat.cases import CASES
+from wingbeat.design.load import validate
+from wingbeat.design.toml_edit import set_values
+from wingbeat.studies.calibration import calibrated_design, calibrated_values
+
+
+@pytest.mark.parametrize(
+    "case, current",
+    [("drag-parity", (4.2290e-6, 0.35287e-3)), ("hybrid-actuator", (0.1912e-6, 17.1718e-3))],
+)
+def test_written_design_keeps_everything_but_the_calibrated_values(case, current):
+    mod = CASES[case].load_module()
+    text = CASES[case].design_path.read_text()
+    # the values already in the file: the text comes back unchanged (header aside)
+    assert calibrated_design(text, mod.CALIBRATED, current) == text
+    new = tuple(1.1 * v for v in current)
+    out = calibrated_design(text, mod.CALIBRATED, new, note="calibrated (test)")
+    changed = [ln for ln in difflib.ndiff(text.splitlines(), out.splitlines()) if ln[:1] in "+-"]
+    assert len(changed) == 2 * len(new) + 1  # each value line replaced, plus the header
+    assert out.startswith("# calibrated (test)\n")
+    resolved = validate(tomllib.loads(out), "written")
+    d = resolved.design
+    for key, value in zip((k.key for k in mod.CALIBRATED), new, strict=True):
+        obj = d
+        for part in key.split("."):
+            obj = getattr(obj, part)
+        assert obj == pytest.approx(value, rel=1e-4)  # written to the declared decimals
+    assert set(calibrated_values(mod.CALIBRATED, new)) == {k.key for k in mod.CALIBRATED}
+
+
+def test_set_values_edits_text_in_place():
+    text = '# top\n[a]\nx = "1 mm"   # keep me\ny = 2\n\n[b]\nx = 3\n'
+    out = set_values(text, {"a.x": '"2 mm"', "b.z": "4", "b.x": "5"})
+    assert out == '# top\n[a]\nx = "2 mm"   # keep me\ny = 2\n\n[b]\nz = 4\nx = 5\n'
+    with pytest.raises(ValueError, match="no \\[c\\] table"):
+        set_values(text, {"c.x": "1"})
+
+
+def test_calibrate_refuses_to_overwrite(tmp_path):
+    target = tmp_path / "mine.toml"
+    target.write_text("x = 1\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "wingbeat.cli.main", "calibrate", "drag-parity", "--write", str(target)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == f"wingbeat: error: --write: {target} exists (choose a new file)"
+    assert target.read_text() == "x = 1\n"
