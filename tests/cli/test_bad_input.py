@@ -25,43 +25,54 @@ def _edit(old: str, new: str) -> str:
 BAD = {
     "unknown_key": (
         _edit('resistance = "8 ohm"', 'resistnce = "8 ohm"'),
-        r"^wingbeat: error: motor\.resistnce: unknown key .*allowed keys: .*resistance",
+        r"^wingbeat: error: actuator\.resistnce: unknown key .*allowed keys: .*resistance",
     ),
     "wrong_unit": (
         _edit('resistance = "8 ohm"', 'resistance = "8 kg"'),
-        r"^wingbeat: error: motor\.resistance: wrong units: kg is not a resistance",
+        r"^wingbeat: error: actuator\.resistance: wrong units: kg is not a resistance",
     ),
     "bare_number": (
         _edit('span = "100 mm"', "span = 100"),
-        r"^wingbeat: error: wing\.span: a bare number has no units",
+        r"^wingbeat: error: wings\.span: a bare number has no units",
     ),
     "negative_value": (
         _edit('thickness = "0.5 mm"', 'thickness = "-0.5 mm"'),
-        r"^wingbeat: error: wing\.thickness: must be greater than 0 m \(got '-0\.5 mm'",
+        r"^wingbeat: error: wings\.thickness: must be greater than 0 m \(got '-0\.5 mm'",
     ),
     "non_finite": (
         _edit('voltage = "24 V"', 'voltage = "nan V"'),
-        r"^wingbeat: error: operating\.voltage: value is not finite",
+        r"^wingbeat: error: drive\.voltage: value is not finite",
     ),
     "cannot_assemble": (
         _edit('rod_length = "3.4641016151 cm"', 'rod_length = "0.9 cm"'),
-        r"^wingbeat: error: mechanism\.rod_length: crank-slider cannot assemble: rod_length l0 = 9 mm must exceed crank_radius R = 10 mm",
+        r"^wingbeat: error: transmission\.rod_length: crank-slider cannot assemble: rod_length l0 = 9 mm must exceed crank_radius R = 10 mm",
     ),
     "unknown_material": (
         _edit('material = "polycarbonate"', 'material = "unobtainium"'),
-        r"^wingbeat: error: wing\.material.*unobtainium.*polycarbonate",
+        r"^wingbeat: error: wings\.material.*unobtainium.*polycarbonate",
     ),
     "bad_gear": (
         _edit("teeth = 60", "teeth = 2"),
-        r"^wingbeat: error: gear_train\.gears\[5\]\.teeth",
+        r"^wingbeat: error: actuator\.gear_train\.gears\[5\]\.teeth",
     ),
     "toml_syntax": (
-        APPARATUS.replace("[motor]", "[motor", 1),
+        APPARATUS.replace("[actuator]", "[actuator", 1),
         r"^wingbeat: error: .*not valid TOML",
     ),
     "missing_table": (
-        re.sub(r"\[operating\]\nvoltage = \"24 V\"\n", "", APPARATUS),
-        r"^wingbeat: error: operating: required key is missing",
+        re.sub(r"\[drive\]\ntype = \"dc-supply\"\nvoltage = \"24 V\"\n", "", APPARATUS),
+        r"^wingbeat: error: drive: required key is missing",
+    ),
+    "unknown_component_type": (
+        _edit('type = "crank-slider"', 'type = "scotch-yoke"'),
+        r"^wingbeat: error: transmission\.type: unknown component type \(got 'scotch-yoke'; one of .*crank-slider",
+    ),
+    "study_needs_other_components": (
+        _edit(
+            'type = "dc-supply"\nvoltage = "24 V"',
+            'type = "sinusoid"\namplitude = "24 V"\nfrequency = "10 Hz"',
+        ),
+        r"^wingbeat: error: studies\.gear_ratio: this study needs a dc-motor on a dc-supply",
     ),
 }
 
@@ -139,7 +150,10 @@ def test_missing_file_and_unknown_case(tmp_path):
 def test_check_accepts_the_bundled_case(tmp_path):
     proc = _run(["check", "apparatus"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "valid crank-drive design 'apparatus' (gear ratio 18, 24 V)" in proc.stdout
+    assert (
+        "valid vehicle design 'apparatus' (dc-motor, gear ratio 18 → crank-slider → "
+        "rectangular-plate (fixed rotation, stroke-torque); autonomous at 24 V; 1 coordinate)"
+    ) in proc.stdout
 
 
 def test_cases_lists_apparatus(tmp_path):

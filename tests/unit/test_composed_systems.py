@@ -34,7 +34,8 @@ from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, Pas
 from wingbeat.analysis.periodic import simulate
 from wingbeat.cases import CASES
 from wingbeat.design.hybrid_actuator import build_correlated_system
-from wingbeat.design.load import build_crank_drive, load_design
+from wingbeat.design.load import load_design
+from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import (
     ConstantVoltage,
     CrankSliderKinematics,
@@ -49,7 +50,9 @@ RNG = np.random.default_rng(20261215)
 
 @pytest.fixture(scope="module")
 def crank_pair():
-    cd = build_crank_drive(load_design(CASES["apparatus"].design_path))
+    resolved = load_design(CASES["apparatus"].design_path)
+    cd = resolved.system  # the builder's 1-DOF form of this structure
+    assert isinstance(cd, CrankDrive)
     wing = Wing(
         inertia_W=jnp.diag(jnp.array([0.3, 1.0, 1.3]) * cd.wing_inertia),
         mass=1e-3,
@@ -230,3 +233,17 @@ def test_internal_aero_states_are_appended(motor_on_passive_wings):
     slow = eqx.tree_at(lambda m: [w.aero.tau for w in m.wings], fl, [5e-3, 5e-3])
     c = np.asarray(simulate(slow, y0, t, n_samples=31, rtol=1e-9, atol=1e-10).state)[:, 1:3]
     assert np.max(np.abs(a[:, 1:3] - c)) > 10 * np.max(np.abs(a[:, 1:3] - b[:, 1:3]))
+
+
+def test_builder_crank_form_equals_its_general_system():
+    """The builder gives a dc-motor + crank-slider + fixed wings + stroke-torque design as
+    the 1-DOF CrankDrive (faster to compile); it must be the same equations as the
+    general system built from the same tables."""
+    r = load_design(CASES["apparatus"].design_path)
+    cd, fs = r.system, r.general_system
+    assert isinstance(cd, CrankDrive) and isinstance(fs, FlappingSystem)
+    f_cd, f_fs = eqx.filter_jit(cd.vector_field), eqx.filter_jit(fs.vector_field)
+    for theta, rate in zip(RNG.uniform(-7, 7, 8), RNG.uniform(5, 120, 8), strict=True):
+        y = jnp.array([theta, rate])
+        np.testing.assert_allclose(f_fs(0.0, y), f_cd(0.0, y), rtol=1e-11, atol=1e-9)
+    assert r.gear_ratio == 18.0 and fs.actuators[0].gear_ratio == 18.0

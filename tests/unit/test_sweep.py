@@ -213,16 +213,18 @@ def test_crank_drive_sweep_equals_single_orbits(tmp_path):
     solver: the points equal single `periodic_orbit` solves, a crank longer than the rod
     is a failed point with the reason, and the forced-system options are refused."""
     from wingbeat.analysis.crank_orbit import crank_steady_state
-    from wingbeat.design.load import build_crank_drive
+    from wingbeat.design.load import load_design
 
     design = tomllib.loads(CASES["apparatus"].design_path.read_text())
-    spec = SweepSpec(axes=(parse_grid("operating.voltage=12 V:24 V:2"),
-                           parse_grid("mechanism.crank_radius=1 cm:4 cm:2")), chunk=CHUNK)  # fmt: skip
+    spec = SweepSpec(axes=(parse_grid("drive.voltage=12 V:24 V:2"),
+                           parse_grid("transmission.crank_radius=1 cm:4 cm:2")), chunk=CHUNK)  # fmt: skip
     ds = run_sweep(design, spec, tmp_path / "crank.nc")
     np.testing.assert_array_equal(ds["success"].values.astype(bool), [[True, False]] * 2)
     assert all("cannot assemble" in r or "rod" in r for r in ds["reason"].values[:, 1])
     for i, v in enumerate((12.0, 24.0)):
-        o = crank_steady_state(build_crank_drive(validate(design, "x"), voltage=v))
+        model = load_design(CASES["apparatus"].design_path, {"drive.voltage": f"{v} V"}).system
+        o = crank_steady_state(model)
+        assert o.voltage == v
         assert o.success
         np.testing.assert_allclose(ds["frequency"].values[i, 0], o.frequency, rtol=1e-8)
         # a sampled maximum: 361 crank angles in the sweep, the orbit's own samples here
@@ -244,8 +246,8 @@ def test_crank_drive_sweep_equals_single_orbits(tmp_path):
 def test_structure_changing_key_is_refused(tmp_path):
     """A swept strip count changes the crank model's array shapes: exit before running."""
     design = tomllib.loads(CASES["apparatus"].design_path.read_text())
-    design["aero"] |= {"method": "strip", "strips": 20}
-    spec = SweepSpec(axes=(parse_grid("aero.strips=20:40:2"),), chunk=CHUNK)
+    design["aerodynamics"] |= {"method": "strip", "strips": 20}
+    spec = SweepSpec(axes=(parse_grid("aerodynamics.strips=20:40:2"),), chunk=CHUNK)
     with pytest.raises(DesignError, match="structure"):
         run_sweep(design, spec, tmp_path / "s.nc")
     assert not (tmp_path / "s.nc.parts").exists()

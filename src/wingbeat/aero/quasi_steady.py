@@ -148,6 +148,14 @@ def strip_flap_torque(r, c, w, phi_dot, v_inf, coefficients=None, rho=RHO_AIR):
     return strip_loads(r, c, w, phi_dot, v_inf, coefficients, rho)[1]
 
 
+def stroke_torque_loads(tau, motion):
+    """A resisting torque ``tau`` about the stroke axis ``z_S`` (signed like φ̇) as wing-axis
+    loads: the moment ``−tau z_S`` in W and no force (the stroke-torque models give none,
+    so airframe forces from them are incomplete)."""
+    moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
+    return jnp.zeros(3), motion.R_SW.T @ moment_S
+
+
 class RectangularWingAero(eqx.Module):
     """Flap-axis aerodynamics of a rectangular wing, ``C_N = a_N sin α``, by the closed form.
 
@@ -178,12 +186,9 @@ class RectangularWingAero(eqx.Module):
         )
 
     def loads(self, motion):
-        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`): the resisting
-        torque about the stroke axis ``z_S`` as a moment; this model gives no force
-        (``force_W = 0``), so airframe forces from it are incomplete."""
-        tau = self.resisting_torque(motion.phi_dot)
-        moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
-        return jnp.zeros(3), motion.R_SW.T @ moment_S
+        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`); see
+        :func:`stroke_torque_loads`."""
+        return stroke_torque_loads(self.resisting_torque(motion.phi_dot), motion)
 
 
 class StripWingAero(eqx.Module):
@@ -215,9 +220,6 @@ class StripWingAero(eqx.Module):
         )
 
     def loads(self, motion):
-        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`): the resisting
-        torque about the stroke axis ``z_S`` as a moment; this model gives no force
-        (``force_W = 0``), so airframe forces from it are incomplete."""
-        tau = self.resisting_torque(motion.phi_dot)
-        moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
-        return jnp.zeros(3), motion.R_SW.T @ moment_S
+        """``(force_W, moment_W)`` in wing axes (:mod:`wingbeat.aero.motion`); see
+        :func:`stroke_torque_loads`."""
+        return stroke_torque_loads(self.resisting_torque(motion.phi_dot), motion)

@@ -207,22 +207,59 @@ def _to_dataset(result, dim: str, units: dict, attrs: dict) -> xr.Dataset:
     return ds
 
 
-def _inputs(model: CrankDrive) -> dict:
+def _inputs(model) -> dict:
     """The operating point a result was computed at (carried by the result)."""
-    return {"voltage": float(model.voltage), "gear_ratio": float(model.gear_ratio)}
+    if isinstance(model, CrankDrive):
+        return {"voltage": float(model.voltage), "gear_ratio": float(model.gear_ratio)}
+    gear = getattr(model.actuators[0], "gear_ratio", float("nan"))
+    return {"voltage": float(model.drives[0](0.0)), "gear_ratio": float(gear)}
 
 
-def _signals(model: CrankDrive, theta, theta_dot):
-    mech = model.mechanism
-    theta_ddot = model.acceleration(theta, theta_dot)
-    return dict(
-        phi=mech.phi(theta),
-        phi_dot=model.wing_rate(theta, theta_dot),
-        phi_ddot=mech.d2phi_dtheta2(theta) * theta_dot**2 + mech.dphi_dtheta(theta) * theta_ddot,
-        current=model.current(theta_dot),
-        motor_torque=model.motor_torque(theta_dot),
-        motor_speed=model.motor_speed(theta_dot),
-    )
+def operating_point(model):
+    """``where`` for :func:`equinox.tree_at`: the (gear ratio, voltage) leaves of a crank
+    system — a :class:`CrankDrive`, or a :class:`~wingbeat.dynamics.flapping.FlappingSystem`
+    whose first actuator is a geared motor and whose first drive a constant voltage."""
+    if isinstance(model, CrankDrive):
+        return lambda m: (m.gear_ratio, m.voltage)
+    return lambda m: (m.actuators[0].gear_ratio, m.drives[0].voltage)
+
+
+def _first(x):
+    """The first wing's value of a per-wing output (scalars pass through)."""
+    x = jnp.asarray(x)
+    return x if x.ndim == 0 else x[0]
+
+
+def _acc(model, theta, w):
+    """Crank acceleration θ̈ [rad/s²] of a 1-DOF crank system (any with the system protocol)."""
+    return model.vector_field(0.0, jnp.stack([theta, w]))[1]
+
+
+def _angle_field(model):
+    """Right-hand side in the crank angle: ``z = (t, θ̇)``, ``dz/dθ = (1/θ̇, θ̈/θ̇)``
+    (valid while the crank turns forward)."""
+
+    def field(theta, z, args=None):
+        w = z[1]
+        return jnp.stack([1.0 / w, _acc(model, theta, w) / w])
+
+    return field
+
+
+def _signals(model, theta, theta_dot):
+    """Wing-0 and motor signals at crank angles ``theta`` and rates ``theta_dot`` (arrays)."""
+
+    def one(th, w):
+        y = jnp.stack([th, w])
+        out = model.outputs(0.0, y)
+        flow = model.vector_field(0.0, y)
+        phi_ddot = jax.jvp(lambda yy: _first(model.outputs(0.0, yy)["phi_dot"]), (y,), (flow,))[1]
+        sig = {
+            k: _first(out[k]) for k in ("phi", "phi_dot", "current", "motor_torque", "motor_speed")
+        }
+        return sig | {"phi_ddot": phi_ddot, "aero_torque": _first(out["aero_stroke_torque"])}
+
+    return jax.vmap(one)(jnp.asarray(theta, dtype=float), jnp.asarray(theta_dot, dtype=float))
 
 
 # ----------------------------------------------------------------------------------------
@@ -279,7 +316,9 @@ def simulate(
     ys, ok = _simulate_arrays(model, jnp.array([theta0, theta_dot0], dtype=float), ts, rtol, atol)
     ys = np.asarray(ys)
     theta, theta_dot = ys[:, 0], ys[:, 1]
-    sig = {k: np.asarray(v) for k, v in _signals(model, theta, theta_dot).items()}
+    sig = {
+        k: np.asarray(v) for k, v in _signals(model, theta, theta_dot).items() if k != "aero_torque"
+    }
     ok = bool(ok)
     return Trajectory(
         time=np.asarray(ts),
@@ -297,7 +336,7 @@ def simulate(
 # ----------------------------------------------------------------------------------------
 def _turn(model, omega0, theta0, rtol, atol, saveat):
     sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(model.angle_field),
+        diffrax.ODETerm(_angle_field(model)),
         diffrax.Tsit5(),
         t0=theta0,
         t1=theta0 + 2.0 * jnp.pi,
@@ -321,7 +360,7 @@ def _return_map(model, omega0, theta0, rtol, atol):
 
 def _warm_start(model, theta0, rtol, atol, warm_turns):
     """θ̇ at θ0 after ``warm_turns`` crank turns from no-load speed, and that turn's time."""
-    omega_guess = model.motor.no_load_speed(model.voltage) / model.gear_ratio
+    omega_guess = model.initial_state()[1]
 
     def warm(_, w):
         w_next, _, _ = _return_map(model, w, theta0, rtol, atol)
@@ -361,11 +400,11 @@ def _liouville_multiplier(model, omega0, theta0, rtol, atol):
     than a cycle, where propagating tangents through the stiff solve does not (at
     0.01 V the tangent route gives |μ| ≈ 2e4 for a true e^−19000).
     """
-    dacc = jax.grad(lambda th, w: model.acceleration(th, w), argnums=1)
+    dacc = jax.grad(lambda th, w: _acc(model, th, w), argnums=1)
 
     def field(theta, z, args):
         w = z[1]
-        return jnp.stack([1.0 / w, model.acceleration(theta, w) / w, dacc(theta, w) / w])
+        return jnp.stack([1.0 / w, _acc(model, theta, w) / w, dacc(theta, w) / w])
 
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(field), diffrax.Tsit5(), theta0, theta0 + 2.0 * jnp.pi, None,
@@ -444,7 +483,7 @@ def crank_steady_state(
         Newton does not converge (no exception is raised for numerical failure).
     """
     thetas = jnp.linspace(theta0, theta0 + 2 * np.pi, int(n_samples))
-    early = not float(model.motor.no_load_speed(model.voltage)) > 0
+    early = not float(model.initial_state()[1]) > 0
     if early:
         # no forward-turning cycle can exist: fail at once instead of integrating 1/θ̇ = ∞
         omega = period = rel_res = mu = float("nan")
@@ -489,7 +528,6 @@ def crank_steady_state(
         crank_angle=np.asarray(thetas),
         time=time,
         theta_dot=theta_dot,
-        aero_torque=np.asarray(model.aero_torque(thetas, theta_dot)),
         **sig,
         **_inputs(model),
     )
@@ -511,6 +549,7 @@ def orbit_metrics(model: CrankDrive, n_samples: int = 361, rtol=DEFAULT_TOL, ato
     nan = jnp.nan
     freq = jnp.where(ok, 1.0 / period, nan)
     mu = jnp.where(ok, mu, nan)
-    tmax = jnp.where(ok, jnp.max(jnp.abs(model.motor_torque(wd))), nan)
-    smax = jnp.where(ok, jnp.max(jnp.abs(model.motor_speed(wd))), nan)
+    sig = _signals(model, thetas, wd)
+    tmax = jnp.where(ok, jnp.max(jnp.abs(sig["motor_torque"])), nan)
+    smax = jnp.where(ok, jnp.max(jnp.abs(sig["motor_speed"])), nan)
     return freq, tmax, smax, mu, ok

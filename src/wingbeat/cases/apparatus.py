@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wingbeat.mechanisms.crank_slider import CrankSlider
+from wingbeat.structures import material
 from wingbeat.studies.crank_drive import CrankDriveRun
 
 PAPER = {
@@ -67,11 +68,11 @@ def comparison(run: CrankDriveRun) -> list[Row]:
     rows.append(
         Row("gear ratio from the tooth list (8; 24/10; 34; 16; 60)", "18", f"{res.gear_ratio:g}", "-",
             _close(res.gear_ratio, 18.0, 1e-12),
-            "idlers: " + ", ".join(sorted(res.gear_train.idlers)))
+            "idlers: " + ", ".join(sorted(d.actuator.train().idlers)))
     )  # fmt: skip
     f = o.frequency
     rows.append(
-        Row(f"flapping frequency at {d.operating.voltage:g} V, N_g = {res.gear_ratio:g}", "≥ 10",
+        Row(f"flapping frequency at {o.voltage:g} V, N_g = {res.gear_ratio:g}", "≥ 10",
             f"{f:.3f}", "Hz", "met" if f >= PAPER["flap_frequency_hz_min"] else "miss",
             "motor assumed (see apparatus.toml)")
     )  # fmt: skip
@@ -115,7 +116,7 @@ def comparison(run: CrankDriveRun) -> list[Row]:
     if run.strength is not None:
         s = run.strength
         rows.append(
-            Row(f"wing sheet stays elastic ({res.material.name}, {d.wing.thickness * 1e3:g} mm)",
+            Row(f"wing sheet stays elastic ({material(d.wings.material).name}, {d.wings.thickness * 1e3:g} mm)",
                 "required", f"SF = {s.safety_factor:.2f}", "-", "met" if s.passes else "miss",
                 f"root stress {s.stress / 1e6:.3g} MPa vs {s.allowable / 1e6:.3g} MPa; material assumed")
         )  # fmt: skip

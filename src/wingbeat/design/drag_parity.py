@@ -18,7 +18,7 @@ from typing import ClassVar, Literal
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field
 
 from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
@@ -28,6 +28,7 @@ from wingbeat.aero.passive import (
     PassiveAeroIntegrals,
     equivalent_rectangle,
 )
+from wingbeat.design.components.transmissions import FlexureTable
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.flapping import (
     DragParityKinematics,
@@ -38,7 +39,6 @@ from wingbeat.dynamics.flapping import (
 )
 from wingbeat.errors import DesignError
 from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
-from wingbeat.structures import Flexure, material
 
 __all__ = ["DragParityDesign", "ResolvedDragParity", "build_flapping_system", "resolve"]
 
@@ -65,30 +65,6 @@ class ActuatorTable(Strict):
     stiffness: Quantity("stiffness", gt=0)
     force_amplitude: Quantity("force", gt=0)
     at_voltage_amplitude: Quantity("voltage", gt=0)
-
-
-class FlexureTable(Strict):
-    """``[transmission.flexure]``: one polymer flexure geometry used for all seven joints.
-
-    Either ``stiffness`` directly, or ``material`` + ``thickness`` + ``width`` +
-    ``length`` (κ = E w t³ / (12 l), pseudo-rigid-body model).
-    """
-
-    stiffness: Quantity("rotational_stiffness", gt=0) | None = None
-    material: str | None = None
-    thickness: Quantity("length", gt=0) | None = None
-    width: Quantity("length", gt=0) | None = None
-    length: Quantity("length", gt=0) | None = None
-    poissons_ratio: float = Field(default=0.34, ge=0, lt=0.5)
-
-    @model_validator(mode="after")
-    def _one_way(self):
-        geo = [self.material, self.thickness, self.width, self.length]
-        if self.stiffness is None and any(v is None for v in geo):
-            raise ValueError("give either stiffness, or material, thickness, width and length")
-        if self.stiffness is not None and any(v is not None for v in geo):
-            raise ValueError("give either stiffness or the flexure geometry, not both")
-        return self
 
 
 class TransmissionTable(Strict):
@@ -203,23 +179,7 @@ def resolve(design: DragParityDesign, source: str) -> ResolvedDragParity:
     """Build derived objects and check the linkage assembles over the expected stroke."""
     t = design.transmission
     tr = BalanceBarDifferential(t.crank_length, t.coupler_length, t.bar_half_length)
-    f = t.flexure
-    if f.stiffness is not None:
-        kf = f.stiffness
-    else:
-        try:
-            mat = material(f.material)
-        except DesignError as err:
-            raise DesignError(
-                "transmission.flexure.material", err.value, err.problem, err.allowed
-            ) from None
-        kf = Flexure.from_material(
-            mat,
-            length=f.length,
-            width=f.width,
-            thickness=f.thickness,
-            poissons_ratio=f.poissons_ratio,
-        ).stiffness
+    kf = t.flexure.resolve("transmission.flexure")
     a = design.actuator
     act = LinearPiezoActuator.from_force_amplitude(
         a.stiffness, a.force_amplitude, a.at_voltage_amplitude

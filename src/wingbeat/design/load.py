@@ -1,7 +1,9 @@
 """Read, validate and resolve design files.
 
-``load_design(path)`` → :class:`ResolvedCrankDrive` (validated tables in SI plus
-the objects built from them: gear train, material, crank-slider). Every problem
+``load_design(path)`` → a resolved design: the validated tables in SI plus what is
+built from them (:class:`~wingbeat.design.vehicle.ResolvedVehicle` for a composable
+design, with its ``system``; the per-paper kinds ``drag-parity`` and
+``hybrid-actuator`` have their own). Every problem
 raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 :class:`~wingbeat.errors.AssemblyError` (geometry that cannot assemble) or
 :class:`~wingbeat.errors.DesignFileError` (missing file, TOML syntax).
@@ -18,16 +20,11 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from wingbeat.design import crank_drive, drag_parity, hybrid_actuator, vehicle
-from wingbeat.design.crank_drive import (  # noqa: F401  (re-exported: the public names)
-    ResolvedCrankDrive,
-    build_crank_drive,
-    wing_inertia,
-    wing_planform,
-)
+from wingbeat.design import drag_parity, hybrid_actuator, vehicle
 from wingbeat.design.drag_parity import ResolvedDragParity
 from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
-from wingbeat.design.kind import kind_of
+from wingbeat.design.kind import is_vehicle, kind_of
+from wingbeat.design.values import apply_overrides
 from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.errors import DesignError, DesignFileError
 
@@ -41,7 +38,6 @@ class DesignKind:
 
 
 KINDS: dict[str, DesignKind] = {
-    "crank-drive": DesignKind(crank_drive.CrankDriveDesign, crank_drive.resolve),
     "drag-parity": DesignKind(drag_parity.DragParityDesign, drag_parity.resolve),
     "hybrid-actuator": DesignKind(hybrid_actuator.HybridActuatorDesign, hybrid_actuator.resolve),
     "vehicle": DesignKind(vehicle.VehicleDesign, vehicle.resolve),
@@ -66,7 +62,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 def validate(
     data: dict[str, Any], source: str = "<design>"
-) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
+) -> ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
     """Validate a parsed design table and build its derived objects.
 
     Raises
@@ -74,10 +70,13 @@ def validate(
     DesignError, AssemblyError
     """
     kind = kind_of(data)
-    if not isinstance(kind, str) or kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS or (kind == "vehicle") != is_vehicle(data):
+        per_paper = sorted(k for k in KINDS if k != "vehicle")
         raise DesignError(
-            "meta.kind", kind, "unknown or missing design kind", f"one of {sorted(KINDS)}"
-        )
+            "meta.kind", kind, "unknown design kind",
+            f"one of {per_paper}, or no meta.kind for a composable design of component "
+            "tables (docs/design-files.md; crank-drive designs are written that way now)",
+        )  # fmt: skip
     entry = KINDS[kind]
     try:
         design = entry.schema.model_validate(data)
@@ -87,10 +86,17 @@ def validate(
 
 
 def load_design(
-    path: str | Path,
-) -> ResolvedCrankDrive | ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
-    """Read and validate a design file (see :func:`validate`)."""
-    return validate(read_toml(path), source=str(path))
+    path: str | Path, overrides: dict[str, object] | None = None
+) -> ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
+    """Read and validate a design file (see :func:`validate`).
+
+    ``overrides`` sets values at dotted keys before validation, as a user would write
+    them: ``load_design(path, {"drive.voltage": "12 V"})`` (the file is not changed).
+    """
+    data = read_toml(path)
+    if overrides:
+        data = apply_overrides(data, overrides)
+    return validate(data, source=str(path))
 
 
 def _first_error(exc: ValidationError, data: dict, schema) -> DesignError:

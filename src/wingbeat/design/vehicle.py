@@ -11,6 +11,7 @@ a ``type`` (registries in :mod:`wingbeat.design.components`)::
                     type = "passive" | "fixed" | "correlated"
     [aerodynamics]  type = "stroke-torque" | "passive-rotation" | "stroke-plane"
     [solver]        transient_periods, samples_per_period, rtol
+    [studies.*]     trade studies to run with the design (design/components/studies.py)
     [notes]         free text
 
 :func:`resolve` validates the combination (the actuator's output must match the
@@ -27,12 +28,21 @@ from typing import ClassVar
 from pydantic import Field
 
 from wingbeat.design.components import ACTUATORS, AERODYNAMICS, DRIVES, TRANSMISSIONS, WINGS, one_of
+from wingbeat.design.components.studies import Studies
 from wingbeat.design.fields import PositiveFloat, Strict
 from wingbeat.design.kind import is_vehicle
+from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import FlappingSystem
-from wingbeat.errors import AssemblyError, DesignError, WingbeatError
+from wingbeat.errors import DesignError
 
-__all__ = ["ResolvedVehicle", "VehicleDesign", "build_system", "is_vehicle", "resolve"]
+__all__ = [
+    "ResolvedVehicle",
+    "VehicleDesign",
+    "build_system",
+    "crank_drive",
+    "is_vehicle",
+    "resolve",
+]
 
 
 class Meta(Strict):
@@ -65,6 +75,7 @@ class VehicleDesign(Strict):
     wings: one_of(WINGS)
     aerodynamics: one_of(AERODYNAMICS)
     solver: SolverTable = SolverTable()
+    studies: Studies = Studies()
     notes: dict[str, str] = Field(default_factory=dict)
 
 
@@ -75,23 +86,46 @@ class ResolvedVehicle:
     Attributes
     ----------
     design : VehicleDesign
-    system : FlappingSystem
+    system : FlappingSystem or CrankDrive
+        What the solvers run: :func:`build_system`'s general system, or — for a geared DC
+        motor on a constant supply driving a crank-slider with fixed wings and the
+        stroke-torque aerodynamics — the same equations written out as a
+        :class:`~wingbeat.dynamics.crank_drive.CrankDrive` (:func:`crank_drive`), which
+        compiles about 4× faster (tests check the two are equal at random states).
     source : str
     """
 
     design: VehicleDesign
-    system: FlappingSystem
+    system: FlappingSystem | CrankDrive
     source: str
     kind: ClassVar[str] = "vehicle"
+
+    @property
+    def general_system(self) -> FlappingSystem:
+        """The design as the general :class:`FlappingSystem` (whatever :attr:`system` is)."""
+        return build_system(self.design)
+
+    @property
+    def gear_ratio(self) -> float:
+        """Overall gear ratio N_g of a geared motor [-] (NaN for other actuators)."""
+        a = self.design.actuator
+        return a.ratio() if hasattr(a, "ratio") else float("nan")
 
     def describe(self) -> str:
         """One-line description for ``wingbeat check``."""
         d = self.design
-        how = "autonomous" if self.system.autonomous else f"forced at {d.drive.frequency:g} Hz"
+        act = d.actuator.type
+        if hasattr(d.actuator, "ratio"):
+            act += f", gear ratio {self.gear_ratio:g}"
+        if d.drive.type == "dc-supply":
+            how = f"autonomous at {d.drive.voltage:g} V"
+        else:
+            how = f"forced at {d.drive.frequency:g} Hz"
+        n = len(self.system.state_names) // 2
         return (
-            f"{d.actuator.type} → {d.transmission.type} → {d.wings.type} "
+            f"{act} → {d.transmission.type} → {d.wings.type} "
             f"({d.wings.rotation.type} rotation, {d.aerodynamics.type}); {how}; "
-            f"{len(self.system.coordinate_names)} coordinates"
+            f"{n} coordinate{'s' if n != 1 else ''}"
         )
 
 
@@ -126,10 +160,7 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
     else:
         wing = wings_t.build(aero, key="wings")
     kin = tr_t.kinematics(passive, key="transmission")
-    try:
-        actuator = act_t.build()
-    except WingbeatError as err:  # a gear train's own message carries its key path
-        raise DesignError("actuator", None, str(err)) from None
+    actuator = act_t.build()  # a gear train's errors carry their key path
     return FlappingSystem(
         kinematics=kin,
         wings=(wing, wing),
@@ -140,10 +171,49 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
     )
 
 
+def crank_drive(design: VehicleDesign) -> CrankDrive | None:
+    """The design as a 1-DOF :class:`CrankDrive` if it has exactly that structure — a
+    ``dc-motor`` on a ``dc-supply`` turning a ``crank-slider`` that carries ``fixed``
+    wings with ``stroke-torque`` aerodynamics — else None. Same equations as
+    :func:`build_system` (``tests/unit/test_composed_systems.py``), fewer operations."""
+    d = design
+    if not (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
+            and d.transmission.type == "crank-slider" and d.wings.rotation.type == "fixed"
+            and d.aerodynamics.type == "stroke-torque" and d.wings.type == "rectangular-plate"):  # fmt: skip
+        return None
+    system = build_system(design)
+    motor = system.actuators[0]
+    return CrankDrive(
+        mechanism=system.kinematics.mechanism,
+        motor=motor.motor,
+        gear_ratio=motor.gear_ratio,
+        wing_inertia=float(system.wings[0].inertia_W[1, 1]),
+        aero=system.wings[0].aero,
+        voltage=d.drive.voltage,
+        crank_inertia=d.transmission.crank_inertia,
+        n_wings=2,
+    )
+
+
+def _check_studies(design: VehicleDesign) -> None:
+    st, d = design.studies, design
+    crank = d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
+    needs = {
+        "gear_ratio": (crank, "a dc-motor on a dc-supply"),
+        "phase_portraits": (d.transmission.type == "crank-slider", "a crank-slider transmission"),
+        "aero_torque": (d.aerodynamics.type == "stroke-torque" and d.transmission.type == "crank-slider",
+                        "stroke-torque aerodynamics on a crank-slider"),
+        "strength": (d.wings.type == "rectangular-plate" and d.wings.material is not None,
+                     "a rectangular-plate wing of a named material"),
+    }  # fmt: skip
+    for name, (ok, what) in needs.items():
+        if getattr(st, name) is not None and not ok:
+            raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
+                              "remove the table or change the components")  # fmt: skip
+
+
 def resolve(design: VehicleDesign, source: str) -> ResolvedVehicle:
     """Check the combination and build the system (raises DesignError / AssemblyError)."""
-    try:
-        system = build_system(design)
-    except AssemblyError:
-        raise
+    _check_studies(design)
+    system = crank_drive(design) or build_system(design)
     return ResolvedVehicle(design, system, source)

@@ -134,6 +134,38 @@ class CrankDrive(eqx.Module):
         omega = z[1]
         return jnp.stack([1.0 / omega, self.acceleration(theta, omega) / omega])
 
+    # -- the system protocol (what solvers read) --------------------------------------------
+    state_names = ("theta", "theta_dot")
+    autonomous = True
+    period = None
+
+    @property
+    def shift(self):
+        """``y(T) − y(0)`` of the periodic orbit: one crank turn."""
+        return jnp.array([2 * jnp.pi, 0.0])
+
+    def initial_state(self):
+        """Crank at θ = 0 turning at the motor's no-load speed [rad, rad/s]."""
+        return jnp.stack(
+            [0.0 * self.voltage, self.motor.no_load_speed(self.voltage) / self.gear_ratio]
+        )
+
+    def period_guess(self):
+        """One crank turn at no-load speed [s]."""
+        return 2 * jnp.pi / self.initial_state()[1]
+
+    def outputs(self, t, y):
+        """Named quantities at state ``y`` (SI), keyed as :meth:`FlappingSystem.outputs`."""
+        theta, rate = y[0], y[1]
+        return {
+            "phi": self.mechanism.phi(theta),
+            "phi_dot": self.wing_rate(theta, rate),
+            "aero_stroke_torque": self.aero_torque(theta, rate),
+            "current": self.current(rate),
+            "motor_torque": self.motor_torque(rate),
+            "motor_speed": self.motor_speed(rate),
+        }
+
     # -- power bookkeeping (for checks and reports) ----------------------------------------
     def power_terms(self, theta, theta_dot):
         """Instantaneous powers [W]: a dict-free tuple

@@ -68,8 +68,8 @@ def summary(run: CrankDriveRun) -> dict:
     if run.strength is not None:
         s = run.strength
         out["wing_strength"] = {
-            "material": run.resolved.material.key,
-            "thickness_mm": _f(d.wing.thickness * 1e3),
+            "material": d.wings.material,
+            "thickness_mm": _f(d.wings.thickness * 1e3),
             "aero_root_moment_mN_m": _f(run.orbit.max_aero_torque * 1e3),
             "root_moment_mN_m": _f(s.root_moment * 1e3),
             "root_moment_includes": "aerodynamic + inertial (I_w * phi_ddot)",
@@ -197,8 +197,8 @@ def _fig_gears(run: CrankDriveRun):
     )
     ax.clabel(cs, fmt="%.0f rpm", fontsize=7)
     ax.contour(G, V, g.frequency, levels=[st.target_frequency], colors="red", linewidths=1.5)
-    ax.plot([run.resolved.gear_ratio], [run.resolved.design.operating.voltage], "r*", ms=12,
-            label=f"design N_g = {run.resolved.gear_ratio:g}")  # fmt: skip
+    ax.plot([run.orbit.gear_ratio], [run.orbit.voltage], "r*", ms=12,
+            label=f"design N_g = {run.orbit.gear_ratio:g}")  # fmt: skip
     ax.set_xlabel("gear ratio N_g [-]")
     ax.set_ylabel("motor voltage [V]")
     ax.legend(loc="upper right")

@@ -14,6 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from wingbeat.reports import crank_drive  # noqa: E402
+from wingbeat.studies.crank_drive import CrankDriveRun  # noqa: E402
 from wingbeat.studies.vehicle import VehicleRun  # noqa: E402
 
 __all__ = ["datasets", "figures", "summary"]
@@ -44,8 +46,10 @@ def _f(x, nd=4):
     return round(x, nd) if np.isfinite(x) else None
 
 
-def summary(r: VehicleRun) -> dict:
+def summary(r: VehicleRun | CrankDriveRun) -> dict:
     """JSON-able summary (keys carry the display unit)."""
+    if isinstance(r, CrankDriveRun):
+        return crank_drive.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -85,8 +89,10 @@ def summary(r: VehicleRun) -> dict:
     return out
 
 
-def datasets(r: VehicleRun) -> dict[str, xr.Dataset]:
+def datasets(r: VehicleRun | CrankDriveRun) -> dict[str, xr.Dataset]:
     """The steady cycle (wing motion, loads, outputs, power) as one dataset."""
+    if isinstance(r, CrankDriveRun):
+        return crank_drive.datasets(r)
     from wingbeat import __version__
 
     ds = r.cycle.to_xarray()
@@ -101,8 +107,10 @@ def datasets(r: VehicleRun) -> dict[str, xr.Dataset]:
     return {"steady_state": ds}
 
 
-def figures(r: VehicleRun) -> dict[str, plt.Figure]:
+def figures(r: VehicleRun | CrankDriveRun) -> dict[str, plt.Figure]:
     """The steady cycle: wing angles, actuator outputs and the power balance."""
+    if isinstance(r, CrankDriveRun):
+        return crank_drive.figures(r)
     if not r.solution.success:
         return {}
     c = r.cycle

@@ -1,8 +1,12 @@
-"""The studies of a crank-drive design: the steady state at the operating point plus
-every trade study the design asks for, and the sweep point of ``wingbeat sweep``.
+"""The studies of a crank-drive vehicle: a geared motor on a constant supply turning a
+crank-slider whose only coordinate is the crank angle. The steady state at the operating
+point (sampled in crank angle, Floquet multiplier by Liouville's formula) plus every trade
+study the design asks for, and the sweep point of ``wingbeat sweep``.
 
 :func:`run` calls the solvers and returns a frozen :class:`CrankDriveRun`;
 :mod:`wingbeat.reports.crank_drive` turns it into tables, figures and files.
+:func:`wingbeat.studies.vehicle.run` sends a design here when its system has that
+structure (:func:`is_crank_drive`).
 """
 
 from __future__ import annotations
@@ -19,8 +23,8 @@ from wingbeat.analysis.crank_orbit import (
     orbit_metrics,
     simulate,
 )
-from wingbeat.design.load import ResolvedCrankDrive, build_crank_drive
-from wingbeat.structures import WingStrength, wing_root_strength
+from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.structures import WingStrength, material, wing_root_strength
 from wingbeat.studies.crank_studies import (
     NO_STEADY_CYCLE,
     AeroTorqueCycle,
@@ -36,7 +40,7 @@ from wingbeat.studies.crank_studies import (
 class CrankDriveRun:
     """All results of one crank-drive run (SI inside each result)."""
 
-    resolved: ResolvedCrankDrive
+    resolved: ResolvedVehicle
     orbit: PeriodicOrbit
     transient: Trajectory | None
     gears: GearStudyResult | None
@@ -45,18 +49,31 @@ class CrankDriveRun:
     strength: WingStrength | None
 
 
-def run_crank_drive(resolved: ResolvedCrankDrive, progress=None) -> CrankDriveRun:
+def is_crank_drive(system) -> bool:
+    """True for an autonomous system whose one coordinate is an advancing crank angle."""
+    return bool(system.autonomous and len(system.state_names) == 2 and system.shift[0] != 0)
+
+
+def wing_stroke_inertia(model) -> float:
+    """One wing's inertia about its stroke axis [kg m²] (``CrankDrive`` or ``FlappingSystem``)."""
+    if hasattr(model, "wing_inertia"):
+        return float(model.wing_inertia)
+    return float(model.wings[0].inertia_W[1, 1])
+
+
+def run_crank_drive(resolved: ResolvedVehicle, progress=None) -> CrankDriveRun:
     """Steady state at the operating point plus every study the design asks for.
 
     Parameters
     ----------
-    resolved : ResolvedCrankDrive
+    resolved : ResolvedVehicle
+        A design whose system :func:`is_crank_drive`.
     progress : callable(str) or None
         Called with a short description before each step (for a CLI status line).
     """
     say = progress or (lambda _msg: None)
     d = resolved.design
-    model = build_crank_drive(resolved)
+    model = resolved.system
     say("periodic steady state")
     orbit = crank_steady_state(model)
     st = d.studies
@@ -75,9 +92,10 @@ def run_crank_drive(resolved: ResolvedCrankDrive, progress=None) -> CrankDriveRu
         say("aerodynamic torque cycle")
         cycle = aero_torque_cycle(model, st.aero_torque.flap_frequency, st.aero_torque.free_streams)
     if st.strength is not None and orbit.success:
+        w = d.wings
         strength = wing_root_strength(
-            orbit.max_root_moment(model.wing_inertia), d.wing.chord, d.wing.thickness, resolved.material,
-            st.strength.required_safety_factor,
+            orbit.max_root_moment(wing_stroke_inertia(model)), w.chord, w.thickness,
+            material(w.material), st.strength.required_safety_factor,
         )  # fmt: skip
     return CrankDriveRun(resolved, orbit, transient, gears, portraits, cycle, strength)
 
@@ -88,10 +106,10 @@ run = run_crank_drive  # the name the CLI dispatches to
 # ----------------------------------------------------------------------------------------
 # sweep point (wingbeat sweep)
 # ----------------------------------------------------------------------------------------
-def _sweep_model(resolved: ResolvedCrankDrive):
+def _sweep_model(resolved: ResolvedVehicle):
     from wingbeat.analysis.periodic import arrays_as_leaves
 
-    return arrays_as_leaves(build_crank_drive(resolved))
+    return arrays_as_leaves(resolved.system)
 
 
 @eqx.filter_jit

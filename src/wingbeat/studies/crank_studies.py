@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
-from wingbeat.analysis.crank_orbit import orbit_metrics
+from wingbeat.analysis.crank_orbit import operating_point, orbit_metrics
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.mechanisms.crank_slider import CrankSlider
 
@@ -193,21 +193,23 @@ NO_STEADY_CYCLE = "no forward-turning steady cycle (stall or solver failure)"
 
 
 @eqx.filter_jit
-def _batched_metrics(model: CrankDrive, gear_ratios, voltages):
+def _batched_metrics(model, gear_ratios, voltages):
+    where = operating_point(model)
+
     def one(g, v):
-        m = eqx.tree_at(lambda m: (m.gear_ratio, m.voltage), model, (g, v))
-        return orbit_metrics(m)
+        return orbit_metrics(eqx.tree_at(where, model, (g, v)))
 
     return jax.vmap(jax.vmap(one, in_axes=(None, 0)), in_axes=(0, None))(gear_ratios, voltages)
 
 
-def gear_study(model: CrankDrive, gear_ratios, voltages) -> GearStudyResult:
+def gear_study(model, gear_ratios, voltages) -> GearStudyResult:
     """Steady flapping over a grid of gear ratio × voltage (the model is not modified).
 
     Parameters
     ----------
-    model : CrankDrive
-        Base model; its gear ratio and voltage are replaced point by point.
+    model : CrankDrive or FlappingSystem
+        Base model (a crank system: geared motor, constant voltage); its gear ratio and
+        voltage are replaced point by point.
     gear_ratios : sequence of float
         N_g values [-].
     voltages : sequence of float
@@ -215,9 +217,7 @@ def gear_study(model: CrankDrive, gear_ratios, voltages) -> GearStudyResult:
     """
     g = jnp.asarray(gear_ratios, dtype=float)
     v = jnp.asarray(voltages, dtype=float)
-    model = eqx.tree_at(
-        lambda m: (m.gear_ratio, m.voltage), model, (jnp.asarray(1.0), jnp.asarray(1.0))
-    )
+    model = eqx.tree_at(operating_point(model), model, (jnp.asarray(1.0), jnp.asarray(1.0)))
     freq, tmax, smax, mu, ok = (np.asarray(x) for x in _batched_metrics(model, g, v))
     reason = np.where(ok, "", NO_STEADY_CYCLE)
     return GearStudyResult(
@@ -264,13 +264,14 @@ class AeroTorqueCycle:
         )
 
 
-def aero_torque_cycle(model: CrankDrive, flap_frequency: float, free_streams, n_samples: int = 401):
+def aero_torque_cycle(model, flap_frequency: float, free_streams, n_samples: int = 401):
     """Torque over one cycle with the crank turning steadily at ``flap_frequency`` [Hz].
 
     Parameters
     ----------
-    model : CrankDrive
-        Supplies the mechanism and the wing aerodynamics (its free stream is replaced).
+    model : CrankDrive or FlappingSystem
+        A crank system: supplies the mechanism and the (first) wing's stroke-torque
+        aerodynamics, whose free stream is replaced.
     flap_frequency : float
         Crank (= flapping) frequency [Hz].
     free_streams : sequence of float
@@ -279,12 +280,16 @@ def aero_torque_cycle(model: CrankDrive, flap_frequency: float, free_streams, n_
     omega = 2 * np.pi * flap_frequency
     t = np.linspace(0.0, 1.0 / flap_frequency, n_samples)
     theta = omega * t
-    phi = np.asarray(model.mechanism.phi(theta))
-    phi_dot = np.asarray(model.wing_rate(theta, omega))
+    if isinstance(model, CrankDrive):
+        mechanism, wing_aero = model.mechanism, model.aero
+    else:
+        mechanism, wing_aero = model.kinematics.mechanism, model.wings[0].aero
+    phi = np.asarray(mechanism.phi(theta))
+    phi_dot = np.asarray(mechanism.dphi_dtheta(theta) * omega)
     speeds = np.asarray(free_streams, dtype=float)
 
     def torque(v):
-        aero = eqx.tree_at(lambda a: a.v_inf, model.aero, v)
+        aero = eqx.tree_at(lambda a: a.v_inf, wing_aero, v)
         return aero.resisting_torque(jnp.asarray(phi_dot))
 
     tau = np.asarray(jax.vmap(torque)(jnp.asarray(speeds)))

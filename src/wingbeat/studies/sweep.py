@@ -28,7 +28,6 @@ this process or on a Dask cluster (``client``); the result is the same.
 
 from __future__ import annotations
 
-import copy
 import functools
 import hashlib
 import json
@@ -44,6 +43,7 @@ import numpy as np
 import xarray as xr
 
 from wingbeat.design.kind import kind_of
+from wingbeat.design.values import apply_values
 from wingbeat.errors import AssemblyError, DesignError, WingbeatError
 from wingbeat.units import convert, split_quantity, to_si
 
@@ -244,33 +244,6 @@ def parse_sample(text: str) -> SampleParameter:
 # ----------------------------------------------------------------------------------------
 # points
 # ----------------------------------------------------------------------------------------
-def _format(value: float, unit: str):
-    return f"{float(value)!r} {unit}" if unit else float(value)
-
-
-def apply_values(design: dict, keys, values, units) -> dict:
-    """A copy of the design table with ``values`` written at the dotted ``keys``.
-
-    A key naming a list (e.g. ``drive.delta2``) is replaced by the one-element list.
-    """
-    data = copy.deepcopy(design)
-    for key, v, u in zip(keys, values, units, strict=True):
-        parts = key.split(".")
-        cur = data
-        for i, p in enumerate(parts[:-1]):
-            nxt = cur.get(p) if isinstance(cur, dict) else None
-            if nxt is None:
-                nxt = cur.setdefault(p, {}) if isinstance(cur, dict) else None
-            if not isinstance(nxt, dict):
-                raise DesignError(
-                    ".".join(parts[: i + 1]), nxt, "is not a table; cannot set " + key
-                )
-            cur = nxt
-        old = cur.get(parts[-1])
-        cur[parts[-1]] = [_format(v, u)] if isinstance(old, list) else _format(v, u)
-    return data
-
-
 @dataclass(frozen=True)
 class PointProtocol:
     """How one design kind is evaluated at a sweep point.
@@ -301,14 +274,22 @@ class PointProtocol:
     failure: str = "no steady state"
 
 
-def point_protocol(kind: str) -> PointProtocol:
-    """The :class:`PointProtocol` of a design kind (its study module's ``SWEEP_POINT``).
+def point_protocol(design: dict) -> PointProtocol:
+    """The :class:`PointProtocol` of a parsed design table: its study module's
+    ``sweep_point(resolved)`` (chosen from the validated nominal design, e.g. the crank
+    solver for a crank drive) or ``SWEEP_POINT``.
 
-    Raises DesignError naming ``meta.kind`` if the kind is unknown or cannot be swept.
+    Raises DesignError naming ``meta.kind`` if the kind is unknown or cannot be swept,
+    and the design's own errors if it is invalid.
     """
+    from wingbeat.design.load import validate
     from wingbeat.studies import study_module
 
-    proto = getattr(study_module(kind), "SWEEP_POINT", None)
+    kind = kind_of(design)
+    module = study_module(kind)
+    if hasattr(module, "sweep_point"):
+        return module.sweep_point(validate(design, "<sweep nominal>"))
+    proto = getattr(module, "SWEEP_POINT", None)
     if proto is None:
         raise DesignError("meta.kind", kind, "sweeps are not available for this design kind")
     return proto
@@ -333,7 +314,7 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.design.load import validate
 
-    proto = point_protocol(kind_of(design))
+    proto = point_protocol(design)
     resolved = validate(design, "<sweep nominal>")
     model = proto.build(resolved)
     kw = _solver_kwargs(proto, resolved, spec)
@@ -368,7 +349,7 @@ def evaluate_chunk(
 
     values = spec.point_values()[start:stop]
     n = len(values)
-    proto = point_protocol(kind_of(design))
+    proto = point_protocol(design)
     names = list(spec.metrics or proto.units)
     out = {k: np.full(n, np.nan) for k in names}
     out["success"] = np.zeros(n, bool)
@@ -454,7 +435,7 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
     """
     from wingbeat.design.load import validate
 
-    proto = point_protocol(kind_of(design))
+    proto = point_protocol(design)
     _check_metrics(spec, proto)
     if proto.evaluate is not None:
         for opt, value in (
@@ -464,7 +445,7 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
             if value is not None and value is not False:
                 raise DesignError(
                     opt, value,
-                    f"does not apply to {kind_of(design)} designs (their orbit solver warms up on its own)",
+                    "does not apply to crank drives (their orbit solver warms up on its own)",
                     "leave it out",
                 )  # fmt: skip
     if spec.axes:  # both grid corners: a wrong key, unit or range fails here
@@ -601,7 +582,7 @@ def _part_name(c) -> str:
 def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Dataset:
     import importlib.metadata as md
 
-    proto = point_protocol(kind_of(design))
+    proto = point_protocol(design)
     names = list(spec.metrics or proto.units)
     cols = {k: [] for k in [*names, "success", "reason"]}
     for c in chunks:

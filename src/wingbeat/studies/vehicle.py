@@ -27,7 +27,7 @@ from wingbeat.analysis.periodic import (
 from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.studies.flapping_cycle import FlappingCycle, flapping_cycle
 
-__all__ = ["SWEEP_POINT", "VehicleRun", "cycle_outputs", "run", "solve"]
+__all__ = ["VehicleRun", "cycle_outputs", "run", "solve", "sweep_point"]
 
 
 @dataclass(frozen=True)
@@ -99,8 +99,11 @@ def cycle_outputs(system, solution: PeriodicSolution) -> tuple[dict, dict]:
             {k: np.asarray(v) for k, v in power.items()})  # fmt: skip
 
 
-def run(resolved: ResolvedVehicle, progress=None) -> VehicleRun:
-    """Steady state, cycle metrics, outputs and power balance of a vehicle design.
+def run(resolved: ResolvedVehicle, progress=None):
+    """Steady state, cycle metrics, outputs and power balance of a vehicle design
+    (a :class:`VehicleRun`), or, for a crank drive whose only coordinate is the crank
+    angle, :func:`wingbeat.studies.crank_drive.run_crank_drive`'s
+    :class:`~wingbeat.studies.crank_drive.CrankDriveRun`.
 
     Parameters
     ----------
@@ -108,6 +111,10 @@ def run(resolved: ResolvedVehicle, progress=None) -> VehicleRun:
     progress : callable(str) or None
         Called with a short status message before each step.
     """
+    from wingbeat.studies.crank_drive import is_crank_drive, run_crank_drive
+
+    if is_crank_drive(resolved.system):  # the crank-angle solver and the crank studies
+        return run_crank_drive(resolved, progress)
     say = progress or (lambda _msg: None)
     system = arrays_as_leaves(resolved.system)
     say("autonomous periodic orbit" if system.autonomous else "periodic steady state")
@@ -150,7 +157,7 @@ def _sweep_metrics(model, ts, ys):
     return out
 
 
-def _sweep_point():
+def _forced_sweep_point():
     from wingbeat.studies.sweep import PointProtocol
 
     units = {}
@@ -168,6 +175,15 @@ def _sweep_point():
                          metrics=_sweep_metrics, units=units, solver=solver)  # fmt: skip
 
 
-SWEEP_POINT = _sweep_point()
-"""How ``wingbeat sweep`` evaluates a forced composable design: its steady cycle's stroke,
-rotation and lift per wing and the mean actuator power."""
+def sweep_point(resolved: ResolvedVehicle):
+    """How ``wingbeat sweep`` evaluates a composable design: a crank drive by the batched
+    crank-angle orbit solver (flapping frequency, motor torque and speed peaks, Floquet
+    multiplier); a forced vehicle by its steady cycle's stroke, rotation and lift per wing
+    and the mean actuator power."""
+    from wingbeat.studies.crank_drive import SWEEP_POINT as CRANK
+    from wingbeat.studies.crank_drive import is_crank_drive
+
+    return CRANK if is_crank_drive(resolved.system) else _FORCED
+
+
+_FORCED = _forced_sweep_point()

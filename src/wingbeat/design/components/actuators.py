@@ -40,11 +40,15 @@ class DCMotorTable(Strict):
             raise ValueError("give gear_ratio or a [actuator.gear_train] table (one of them)")
         return self
 
+    def train(self) -> GearTrain | None:
+        """The gear train of ``[actuator.gear_train]`` (None if a plain ``gear_ratio`` is given)."""
+        if self.gear_train is None:
+            return None
+        return GearTrain.from_dict(self.gear_train, key="actuator.gear_train")
+
     def ratio(self) -> float:
         """Overall gear ratio N_g [-] (motor speed / output speed)."""
-        if self.gear_ratio is not None:
-            return self.gear_ratio
-        return GearTrain.from_dict(self.gear_train, key="actuator.gear_train").ratio
+        return self.gear_ratio if self.gear_ratio is not None else self.train().ratio
 
     def build(self) -> GearedMotor:
         """The numerical actuator on the output shaft."""
