@@ -37,7 +37,7 @@ BAD = {
     ),
     "negative_value": (
         _edit('thickness = "0.5 mm"', 'thickness = "-0.5 mm"'),
-        r"^wingbeat: error: wings\.thickness: must be greater than 0 m \(got '-0\.5 mm'",
+        r"^wingbeat: error: wings\.thickness: must be at least 0 m \(got '-0\.5 mm'",
     ),
     "non_finite": (
         _edit('voltage = "24 V"', 'voltage = "nan V"'),
@@ -72,7 +72,7 @@ BAD = {
             'type = "dc-supply"\nvoltage = "24 V"',
             'type = "sinusoid"\namplitude = "24 V"\nfrequency = "10 Hz"',
         ),
-        r"^wingbeat: error: studies\.gear_ratio: this study needs a dc-motor on a dc-supply",
+        r"^wingbeat: error: studies\.gear_ratio: the studies run on a crank drive whose only coordinate",
     ),
 }
 

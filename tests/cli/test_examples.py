@@ -130,6 +130,36 @@ BAD = {
         'type = "stroke-plane"\ncoefficients = "whitney-wood2010"',
         r"^wingbeat: error: aerodynamics\.type: prescribes the angle of attack; passively rotating",
     ),
+    "constant_supply_on_a_linkage": (
+        BIMORPH,
+        'type = "sinusoid"\namplitude = "40 V"\nfrequency = "60 Hz"',
+        'type = "dc-supply"\nvoltage = "40 V"',
+        r"^wingbeat: error: drive\.type: a constant supply makes the vehicle autonomous",
+    ),
+    "study_on_a_forced_vehicle": (
+        BIMORPH,
+        "[solver]",
+        '[studies.transient]\nduration = "0.1 s"\n\n[solver]',
+        r"^wingbeat: error: studies\.transient: the studies run on a crank drive",
+    ),
+    "correlated_wings_with_passive_aero": (
+        BIMORPH,
+        'type = "passive"\nhinge_stiffness = "0.5 uN*m/rad"',
+        'type = "correlated"\nreference_amplitude = "30 deg"',
+        r"^wingbeat: error: aerodynamics\.type: reads the angle of attack from the wing's own rotation",
+    ),
+    "non_finite_coefficient": (
+        BIMORPH,
+        "rotational_damping = 5.0",
+        "rotational_damping = 5.0\ncop_slope = nan",
+        r"^wingbeat: error: aerodynamics\.cop_slope: must be finite",
+    ),
+    "missing_type": (
+        BIMORPH,
+        'type = "linear-piezo"\n',
+        "",
+        r"^wingbeat: error: actuator\.type: needs a type \(got None; one of 'dc-motor', 'linear-piezo'\)",
+    ),
     "crank_cannot_turn": (
         MOTOR,
         'rod_length = "3.4641016151 cm"',

@@ -121,16 +121,28 @@ def test_module_level_imports_have_no_cycle():
     assert not cycles, f"import cycles: {cycles}"
 
 
+#: pure functions of study results (no solver inside) that reports may call
+DERIVED = {
+    "yaw_reduction_pct", "amplitude_difference", "delta2_key", "difference_variation",
+    "kinematic_stroke_at", "resonance", "yaw_acceleration", "yaw_torque",
+}  # fmt: skip
+
+
 def test_reports_call_no_solver():
-    """Report modules may import result classes and constants from solvers and studies,
-    never a function that computes (everything they show comes from a study's result)."""
+    """Report modules may import result classes, constants and pure derived quantities
+    from solvers and studies, never a function that computes a solution (everything they
+    show comes from a study's result)."""
     for module, deps in GRAPH.items():
         if not module.startswith("wingbeat.reports"):
             continue
         for target, names, _ in deps:
+            lower = [n for n in names if not n[:1].isupper()]
             if target.startswith(("wingbeat.analysis", "wingbeat.design", "wingbeat.dynamics")):
-                calls = [n for n in names if not (n[:1].isupper())]
-                assert not calls, f"{module} imports {calls} from {target}"
+                assert not lower, f"{module} imports {lower} from {target}"
+            if target.startswith("wingbeat.studies"):
+                assert set(lower) <= DERIVED, (
+                    f"{module} imports {set(lower) - DERIVED} from {target}"
+                )
 
 
 def test_no_dispatch_on_kind_and_one_periodic_orbit():

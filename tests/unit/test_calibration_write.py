@@ -62,3 +62,15 @@ def test_calibrate_refuses_to_overwrite(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"wingbeat: error: --write: {target} exists (choose a new file)"
     assert target.read_text() == "x = 1\n"
+
+
+def test_set_values_edge_cases():
+    # an escaped quote inside the old value, and its comment
+    assert set_values('[t]\ns = "a \\" # b"  # c\n', {"t.s": '"x"'}) == '[t]\ns = "x"  # c\n'
+    # a header on the last line, with no newline
+    assert set_values("[t]", {"t.k": "2"}) == "[t]\nk = 2\n"
+    # blanks around the dots of a header
+    assert set_values("[ a . b ]\nc = 1\n", {"a.b.c": "3"}) == "[ a . b ]\nc = 3\n"
+    # under an array of tables the key cannot be set: a ValueError, not a TypeError
+    with pytest.raises(ValueError):
+        set_values("[[a]]\nx = 1\n[a.b]\nc = 1\n", {"a.b.c": "2"})

@@ -247,3 +247,68 @@ def test_builder_crank_form_equals_its_general_system():
         y = jnp.array([theta, rate])
         np.testing.assert_allclose(f_fs(0.0, y), f_cd(0.0, y), rtol=1e-11, atol=1e-9)
     assert r.gear_ratio == 18.0 and fs.actuators[0].gear_ratio == 18.0
+
+
+HYBRID_AS_COMPONENTS = """
+[actuator]
+type = "linear-piezo"
+stiffness = "100 N/m"
+force_amplitude = "17.1718 mN"
+at_voltage_amplitude = "100 V"
+
+[drive]
+type = "sinusoid"
+amplitude = "100 V"
+frequency = "30 Hz"
+
+[transmission]
+type = "hybrid-four-bar"
+L1 = "400 um"
+L2 = "300 um"
+L3 = "300 um"
+L4 = "450 um"
+delta2 = "50 um"
+
+[wings]
+type = "rectangular-plate"
+span = "15 mm"
+chord = "4 mm"
+mass = "0.6 mg"
+marker_mass = "0.1912 mg"
+marker_radii = ["7 mm", "13 mm"]
+{rotation}
+
+[aerodynamics]
+{aero}
+"""
+CORRELATED = '[wings.rotation]\ntype = "correlated"\nreference_amplitude = "kinematic"'
+PASSIVE = '[wings.rotation]\ntype = "passive"\nhinge_stiffness = "0.5 uN*m/rad"'
+
+
+@pytest.mark.parametrize("rotation", ["correlated", "passive"])
+def test_hybrid_case_models_from_component_tables(rotation):
+    """The hybrid-actuator case's two models (the paper's correlated 1-DOF model and the
+    passive-rotation comparison), written as component tables — markers on the wing,
+    the correlation's "kinematic" reference amplitude — give the same equations as the
+    case's own builders, at random states."""
+    import tomllib
+
+    from wingbeat.design.hybrid_actuator import build_passive_system
+    from wingbeat.design.load import validate
+
+    text = HYBRID_AS_COMPONENTS.format(
+        rotation=CORRELATED if rotation == "correlated" else PASSIVE,
+        aero='type = "stroke-plane"' if rotation == "correlated" else 'type = "passive-rotation"',
+    )
+    composed = validate(tomllib.loads(text), "components").system
+    case = load_design(CASES["hybrid-actuator"].design_path)
+    build = build_correlated_system if rotation == "correlated" else build_passive_system
+    ref = build(case, 30.0, 50e-6)
+    n = len(ref.kinematics.coordinate_names)
+    assert composed.coordinate_names == tuple(ref.kinematics.coordinate_names)
+    for _ in range(6):
+        q = np.concatenate([RNG.uniform(-2.5e-4, 2.5e-4, 1), RNG.uniform(-0.8, 0.8, n - 1)])
+        qd = np.concatenate([RNG.uniform(-0.5, 0.5, 1), RNG.uniform(-400, 400, n - 1)])
+        y, t = jnp.asarray(np.concatenate([q, qd])), float(RNG.uniform(0, 1 / 30))
+        a, b = np.asarray(composed.vector_field(t, y)), np.asarray(ref.vector_field(t, y))
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10 * np.max(np.abs(b)))

@@ -67,3 +67,17 @@ def _positive_number(value):
 
 PositiveFloat = Annotated[float, BeforeValidator(_positive_number)]
 """A plain (dimensionless) positive finite number."""
+
+
+def _nonnegative_number(value):
+    v = _finite_number(value)
+    if v < 0:
+        raise ValueError("must be at least 0")
+    return v
+
+
+NonNegativeFloat = Annotated[float, BeforeValidator(_nonnegative_number)]
+"""A plain (dimensionless) finite number ≥ 0."""
+
+FiniteFloat = Annotated[float, BeforeValidator(_finite_number)]
+"""A plain (dimensionless) finite number (a number, not a string or a boolean)."""

@@ -21,6 +21,7 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from wingbeat.design import drag_parity, hybrid_actuator, vehicle
+from wingbeat.design.components import FAMILIES
 from wingbeat.design.drag_parity import ResolvedDragParity
 from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
 from wingbeat.design.kind import is_vehicle, kind_of
@@ -70,8 +71,8 @@ def validate(
     DesignError, AssemblyError
     """
     kind = kind_of(data)
-    if not isinstance(kind, str) or kind not in KINDS or (kind == "vehicle") != is_vehicle(data):
-        per_paper = sorted(k for k in KINDS if k != "vehicle")
+    per_paper = sorted(set(KINDS) - {"vehicle"})
+    if not is_vehicle(data) and not (isinstance(kind, str) and kind in per_paper):
         raise DesignError(
             "meta.kind", kind, "unknown design kind",
             f"one of {per_paper}, or no meta.kind for a composable design of component "
@@ -115,7 +116,9 @@ def _first_error(exc: ValidationError, data: dict, schema) -> DesignError:
     if etype == "missing":
         return DesignError(key, None, "required key is missing", "add it to the design file")
     if etype in ("union_tag_invalid", "union_tag_not_found"):
-        tags = (err.get("ctx") or {}).get("expected_tags", "")
+        tags = (err.get("ctx") or {}).get("expected_tags") or ", ".join(
+            repr(t) for t in FAMILIES.get(key, {})
+        )
         got = value.get("type") if isinstance(value, dict) else value
         problem = "unknown component type" if etype == "union_tag_invalid" else "needs a type"
         return DesignError(f"{key}.type", got, problem, f"one of {tags}")

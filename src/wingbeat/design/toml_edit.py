@@ -18,16 +18,25 @@ _HEADER = re.compile(r"^\s*\[([^\[\]]+)\]\s*(#.*)?$")
 
 def _split_value_comment(rest: str) -> tuple[str, str]:
     """Split ``'"4.2 uN*m/rad"   # note'`` into the value and the trailing comment."""
-    in_str, quote = False, ""
+    in_str, quote, escaped = False, "", False
     for i, ch in enumerate(rest):
         if in_str:
-            if ch == quote:
+            if escaped:
+                escaped = False
+            elif ch == "\\" and quote == '"':
+                escaped = True
+            elif ch == quote:
                 in_str = False
         elif ch in "\"'":
             in_str, quote = True, ch
         elif ch == "#":
             return rest[:i].rstrip(), rest[i:]
     return rest.rstrip(), ""
+
+
+def _dotted(header: str) -> str:
+    """``" a . b "`` -> ``"a.b"`` (TOML allows blanks around the dots of a bare header)."""
+    return ".".join(part.strip() for part in header.split("."))
 
 
 def set_values(text: str, values: dict[str, str]) -> str:
@@ -40,7 +49,7 @@ def set_values(text: str, values: dict[str, str]) -> str:
             hdr = [
                 i
                 for i, ln in enumerate(lines)
-                if (m := _HEADER.match(ln)) and m.group(1).strip() == table
+                if (m := _HEADER.match(ln)) and _dotted(m.group(1)) == table
             ]
             if not hdr:
                 raise ValueError(f"{key}: no [{table}] table in the file")
@@ -60,13 +69,15 @@ def set_values(text: str, values: dict[str, str]) -> str:
                 lines[i] = f"{m.group(1)}{literal}{gap}{comment}{m.group(3) or ''}"
                 break
         else:
+            if start and not lines[start - 1].endswith("\n"):
+                lines[start - 1] += "\n"
             lines.insert(start, f"{leaf} = {literal}\n")
     out = "".join(lines)
     data = tomllib.loads(out)
     for key, literal in values.items():
         cur = data
         for part in key.split("."):
-            cur = cur[part]
+            cur = cur.get(part) if isinstance(cur, dict) else None
         if cur != tomllib.loads(f"v = {literal}")["v"]:
             raise ValueError(f"{key}: could not be set in the file's text")
     return out

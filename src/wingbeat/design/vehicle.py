@@ -121,7 +121,7 @@ class ResolvedVehicle:
             how = f"autonomous at {d.drive.voltage:g} V"
         else:
             how = f"forced at {d.drive.frequency:g} Hz"
-        n = len(self.system.state_names) // 2
+        n = len(self.system.coordinate_names)
         return (
             f"{act} → {d.transmission.type} → {d.wings.type} "
             f"({d.wings.rotation.type} rotation, {d.aerodynamics.type}); {how}; "
@@ -148,6 +148,14 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "a rotary actuator (dc-motor) for a crank-slider, a linear one (linear-piezo) for "
             "the differential and four-bar linkages",
         )  # fmt: skip
+    rot = wings_t.rotation
+    if rot.type == "correlated" and rot.reference_amplitude is None:  # "kinematic"
+        if not hasattr(tr_t, "neutral_half_stroke"):
+            raise DesignError("wings.rotation.reference_amplitude", "kinematic",
+                              f"a {tr_t.type} has no neutral kinematic stroke to take it from",
+                              "an angle, e.g. \"55 deg\"")  # fmt: skip
+        rot = rot.model_copy(update={"reference_amplitude": tr_t.neutral_half_stroke()})
+        wings_t = wings_t.model_copy(update={"rotation": rot})
     passive = wings_t.rotation.coordinates
     if not passive and not tr_t.rotation_coordinates_optional:
         raise DesignError(
@@ -161,6 +169,15 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
         wing = wings_t.build(aero, key="wings")
     kin = tr_t.kinematics(passive, key="transmission")
     actuator = act_t.build()  # a gear train's errors carry their key path
+    if design.drive.type == "dc-supply" and (
+        kin.advancing is None or not hasattr(actuator, "speed_guess")
+    ):
+        raise DesignError(
+            "drive.type", design.drive.type,
+            f"a constant supply makes the vehicle autonomous, which needs a rotary actuator "
+            f"turning a crank that advances every cycle ({act_t.type} on {tr_t.type} cannot)",
+            'a "sinusoid" drive, or a dc-motor on a crank-slider',
+        )  # fmt: skip
     return FlappingSystem(
         kinematics=kin,
         wings=(wing, wing),
@@ -197,7 +214,16 @@ def crank_drive(design: VehicleDesign) -> CrankDrive | None:
 
 def _check_studies(design: VehicleDesign) -> None:
     st, d = design.studies, design
-    crank = d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
+    crank = (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
+             and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates)  # fmt: skip
+    for name in type(st).model_fields:
+        if getattr(st, name) is not None and not crank:
+            raise DesignError(
+                f"studies.{name}", "present",
+                "the studies run on a crank drive whose only coordinate is the crank angle",
+                "a dc-motor on a dc-supply turning a crank-slider with fixed or correlated "
+                "wings, or remove the table",
+            )  # fmt: skip
     needs = {
         "gear_ratio": (crank, "a dc-motor on a dc-supply"),
         "phase_portraits": (d.transmission.type == "crank-slider", "a crank-slider transmission"),

@@ -135,6 +135,7 @@ class CrankDrive(eqx.Module):
         return jnp.stack([1.0 / omega, self.acceleration(theta, omega) / omega])
 
     # -- the system protocol (what solvers read) --------------------------------------------
+    coordinate_names = ("theta",)
     state_names = ("theta", "theta_dot")
     autonomous = True
     period = None

@@ -384,13 +384,11 @@ class FlappingSystem(eqx.Module):
         return self.kinetic_energy(q, qd) + self.potential_energy(q)
 
     # -- loads ---------------------------------------------------------------------------
-    def actuator_forces(self, t, q=None, qd=None):
+    def actuator_forces(self, t, q, qd):
         """Generalised forces of the actuators on their deflections [N or N m], shape
-        (n_actuators,), at time ``t`` [s] (and state, for velocity-dependent actuators)."""
-        if q is None:
-            x = xd = jnp.zeros(len(self.actuators))
-        else:
-            x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
+        (n_actuators,), at time ``t`` [s] and state ``(q, q̇)`` (a motor's torque depends
+        on its speed)."""
+        x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
         return jnp.stack(
             [
                 act.generalized_force(dr(t), x[k], xd[k])
@@ -558,7 +556,7 @@ class FlappingSystem(eqx.Module):
         m = len(self.state_names)
         adv = self.kinematics.advancing
         out = np.zeros(m)
-        if adv is not None:
+        if adv is not None and self.autonomous:
             out[adv[0]] = adv[1]
         return out
 

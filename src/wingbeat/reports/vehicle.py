@@ -95,6 +95,8 @@ def datasets(r: VehicleRun | CrankDriveRun) -> dict[str, xr.Dataset]:
         return crank_drive.datasets(r)
     from wingbeat import __version__
 
+    if r.cycle is None:
+        return {}
     ds = r.cycle.to_xarray()
     for name, v in r.outputs.items():
         if v.ndim == 1:

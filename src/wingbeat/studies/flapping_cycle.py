@@ -61,7 +61,8 @@ def _wing_motion(system):
         return system.wing_motion
 
     def motion(y):
-        return system.kinematics.wing_angles(y[: y.shape[-1] // 2])
+        q = system._split(y)[0] if hasattr(system, "_split") else y[: y.shape[-1] // 2]
+        return system.kinematics.wing_angles(q)
 
     return motion
 
@@ -113,6 +114,7 @@ class FlappingCycle(Status):
     success: bool
     message: str
     coordinate_names: tuple[str, ...]
+    state_names: tuple[str, ...] = ()
 
     # -- wing motion -----------------------------------------------------------------------
     @property
@@ -187,7 +189,8 @@ class FlappingCycle(Status):
                 "time": ("time", self.time, {"units": "s"}),
                 "wing": wing,
                 "axis": axis,
-                "component": [f"{n}" for n in self.coordinate_names]
+                "component": list(self.state_names)
+                or [f"{n}" for n in self.coordinate_names]
                 + [f"{n}_dot" for n in self.coordinate_names],
             },
             attrs={
@@ -235,4 +238,5 @@ def flapping_cycle(system, solution: PeriodicSolution) -> FlappingCycle:
         success=solution.success,
         message=solution.message,
         coordinate_names=tuple(names),
+        state_names=tuple(getattr(system, "state_names", ())),
     )

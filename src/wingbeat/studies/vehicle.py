@@ -39,8 +39,8 @@ class VehicleRun:
     resolved : ResolvedVehicle
         The design and system the results were computed for.
     solution : PeriodicSolution
-    cycle : FlappingCycle
-        Wing motion and airframe loads over the steady period.
+    cycle : FlappingCycle or None
+        Wing motion and airframe loads over the steady period (None if it failed).
     outputs : dict name -> array (n,) or (n, k)
         The system's outputs (actuator current, torque, force …; aerodynamic stroke
         torque) at the cycle's samples.
@@ -50,7 +50,7 @@ class VehicleRun:
 
     resolved: ResolvedVehicle
     solution: PeriodicSolution
-    cycle: FlappingCycle
+    cycle: FlappingCycle | None
     outputs: dict
     power: dict
 
@@ -66,13 +66,15 @@ class VehicleRun:
 
     @property
     def power_balance_residual(self) -> float:
-        """``|mean(P_actuator + P_aero)| / mean|P_actuator|`` over the cycle [-]: the stored
-        energy returns to its start over a period, so this is 0 up to integration and
-        quadrature error (trapezoid on the samples)."""
+        """``|∮(P_actuator + P_aero) dt| / |∮ P_aero dt|`` over the cycle [-]: the net work
+        left over, relative to the energy the air dissipates. The stored energy returns
+        to its start over a period, so this is 0 up to integration and quadrature error
+        (trapezoid on the samples); NaN if the solve failed."""
+        if self.cycle is None:
+            return float("nan")
         t = np.asarray(self.cycle.time)
         pa, pq = np.asarray(self.power["actuator"]), np.asarray(self.power["aero"])
-        net = np.trapezoid(pa + pq, t)
-        return float(abs(net) / np.trapezoid(np.abs(pa), t))
+        return float(abs(np.trapezoid(pa + pq, t)) / abs(np.trapezoid(pq, t)))
 
 
 def solve(system, solver) -> PeriodicSolution:
@@ -80,7 +82,16 @@ def solve(system, solver) -> PeriodicSolution:
     kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
               rtol=solver.rtol, atol=solver.rtol * 1e-3)  # fmt: skip
     if system.autonomous:
-        return periodic_orbit(system, system.initial_state(), float(system.period_guess()),
+        guess = float(system.period_guess())
+        if not (np.isfinite(guess) and guess > 0):  # a stalled or reversed motor
+            n = len(system.state_names)
+            return PeriodicSolution(
+                period=float("nan"), time=np.full(1, np.nan), state=np.full((1, n), np.nan),
+                floquet_multipliers=np.full(n, np.nan), residual=float("nan"), success=False,
+                message="no forward-turning cycle: the actuator's no-load speed at this "
+                "supply is not positive", autonomous=True,
+            )  # fmt: skip
+        return periodic_orbit(system, system.initial_state(), guess,
                               shift=jnp.asarray(system.shift), **kw)  # fmt: skip
     return periodic_steady_state(system, system.initial_state(), **kw)
 
@@ -119,6 +130,8 @@ def run(resolved: ResolvedVehicle, progress=None):
     system = arrays_as_leaves(resolved.system)
     say("autonomous periodic orbit" if system.autonomous else "periodic steady state")
     sol = solve(system, resolved.design.solver)
+    if not sol.success:
+        return VehicleRun(resolved, sol, None, {}, {})
     say("cycle metrics")
     cycle = flapping_cycle(system, sol)
     outputs, power = cycle_outputs(system, sol)

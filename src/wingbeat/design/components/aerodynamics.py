@@ -24,7 +24,7 @@ from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import CorrelatedStrokeAero, RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero
 from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
-from wingbeat.design.fields import PositiveFloat, Quantity, Strict
+from wingbeat.design.fields import FiniteFloat, NonNegativeFloat, PositiveFloat, Quantity, Strict
 from wingbeat.errors import DesignError
 
 CoefficientSet = Literal["normal-sine", "dickinson1999", "wang2004", "whitney-wood2010"]
@@ -86,13 +86,19 @@ class PassiveRotationTable(Strict):
 
     type: Literal["passive-rotation"]
     coefficients: FlowCoefficientSet = "whitney-wood2010"
-    rotational_damping: float = Field(default=5.0, ge=0)
-    cop_slope: float = 0.82 / np.pi
-    cop_offset: float = 0.05
+    rotational_damping: NonNegativeFloat = 5.0
+    cop_slope: FiniteFloat = 0.82 / np.pi
+    cop_offset: FiniteFloat = 0.05
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
 
     def build(self, wings, key: str = "aerodynamics"):
-        """The model of one wing."""
+        """The model of one wing (DesignError if the wings' rotation is correlated: this
+        model computes the angle of attack from the wing's own motion)."""
+        if wings.rotation.type == "correlated":
+            raise DesignError(f"{key}.type", self.type,
+                              "reads the angle of attack from the wing's own rotation; "
+                              "correlated wings prescribe it",
+                              'type = "stroke-plane", or wings.rotation.type = "passive" / "fixed"')  # fmt: skip
         if wings.type == "rectangular-plate":
             integrals = wings.aero_integrals()
         else:

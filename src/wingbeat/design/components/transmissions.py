@@ -55,6 +55,10 @@ class CrankSliderTable(Strict):
         """No constraint."""
         return None
 
+    def neutral_half_stroke(self) -> float:
+        """Half the kinematic stroke [rad] (for ``reference_amplitude = "kinematic"``)."""
+        return float(self.mechanism().stroke_amplitude)
+
 
 class FlexureTable(Strict):
     """``[transmission.flexure]``: one polymer flexure geometry used for every joint.
@@ -155,6 +159,12 @@ class HybridFourBarTable(Strict):
         r = self.delta1_range
         tr.check_assembly((-r, r), (self.delta2, self.delta2), key=key)
         return HybridKinematics(tr, self.delta2, passive_rotation=passive_rotation)
+
+    def neutral_half_stroke(self) -> float:
+        """Half the neutral kinematic stroke at δ1 = ±``delta1_range``, δ2 = 0 [rad]
+        (for ``reference_amplitude = "kinematic"``, as the hybrid-actuator case)."""
+        tr = HybridTransmission(self.L1, self.L2, self.L3, self.L4)
+        return 0.5 * float(tr.stroke_totals(self.delta1_range, 0.0)[0])
 
     def flexure_stiffness(self, key: str = "transmission"):
         """No flexures (ideal pins, as in the paper's kinematics)."""

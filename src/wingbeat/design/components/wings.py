@@ -20,7 +20,7 @@ from typing import Annotated, ClassVar, Literal, Union
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import BeforeValidator, Field, model_validator
 
 from wingbeat.aero.correlated import RotationCorrelation
 from wingbeat.aero.passive import PassiveAeroIntegrals
@@ -29,6 +29,7 @@ from wingbeat.dynamics.flapping import Wing
 from wingbeat.errors import DesignError
 from wingbeat.geometry import Rectangular
 from wingbeat.structures import material
+from wingbeat.units import parse_quantity
 
 
 class PassiveRotation(Strict):
@@ -49,13 +50,31 @@ class FixedRotation(Strict):
     coordinates: ClassVar[bool] = False
 
 
+def _kinematic_or_angle(value):
+    """``"kinematic"`` -> None (resolved from the transmission); else an angle > 0 [rad]."""
+    if value == "kinematic" or value is None:
+        return None
+    try:
+        si = parse_quantity(value, "angle", key="")
+    except DesignError as err:
+        raise ValueError(f'{err.problem}; "kinematic" or {err.allowed}') from None
+    if not si > 0:
+        raise ValueError('must be "kinematic" or an angle greater than 0 rad')
+    return si
+
+
 class CorrelatedRotation(Strict):
-    """``type = "correlated"``: the angle of attack is a function of the stroke angle."""
+    """``type = "correlated"``: the angle of attack is a function of the stroke angle.
+
+    ``reference_amplitude = "kinematic"`` takes half the transmission's neutral kinematic
+    stroke (the hybrid four-bar at δ1 = ±``delta1_range``, δ2 = 0; a crank-slider's
+    amplitude).
+    """
 
     type: Literal["correlated"]
     mid_stroke_angle_of_attack: Quantity("angle", gt=0) = "45 deg"
     end_stroke_angle_of_attack: Quantity("angle", gt=0) = "90 deg"
-    reference_amplitude: Quantity("angle", gt=0)
+    reference_amplitude: Annotated[float | None, BeforeValidator(_kinematic_or_angle)]
 
     coordinates: ClassVar[bool] = False
 
@@ -67,7 +86,7 @@ class CorrelatedRotation(Strict):
         return self
 
     def correlation(self) -> RotationCorrelation:
-        """α(φ)."""
+        """α(φ) (``reference_amplitude`` must be resolved, see :func:`resolve_reference`)."""
         return RotationCorrelation(self.reference_amplitude, self.mid_stroke_angle_of_attack,
                                    self.end_stroke_angle_of_attack)  # fmt: skip
 
@@ -108,27 +127,38 @@ class RectangularPlateTable(Strict):
     ``root_offset`` is the root's distance from the stroke axis; the hinge line (the
     rotation axis x_W) lies ``hinge_offset`` behind the leading edge (0: on the leading
     edge). Mass: ``mass``, or ``material`` (density from the material table) ×
-    ``thickness`` × area. ``extra_inertia`` adds to the inertia about the stroke axis
-    (a gripper).
+    ``thickness`` × area; ``thickness`` (default 0, the thin-plate limit) also adds
+    ``m t²/12`` to the in-plane inertias. ``extra_inertia`` adds to the inertia about the
+    stroke axis (a gripper). ``marker_mass`` at each of ``marker_radii``: point masses on
+    the hinge line (tracking markers, Finio et al.).
     """
 
     type: Literal["rectangular-plate"]
     span: Quantity("length", gt=0)
     chord: Quantity("length", gt=0)
-    thickness: Quantity("length", gt=0)
+    thickness: Quantity("length", ge=0) = "0 m"
     material: str | None = None
     mass: Quantity("mass", gt=0) | None = None
     root_offset: Quantity("length", ge=0) = "0 m"
     hinge_offset: Quantity("length", ge=0) = "0 m"
     extra_inertia: Quantity("moment_of_inertia", ge=0) = "0 kg*m**2"
+    marker_mass: Quantity("mass", ge=0) = "0 kg"
+    marker_radii: list[Quantity("length", gt=0)] = Field(default_factory=list)
     rotation: Rotation
 
     @model_validator(mode="after")
     def _mass_or_material(self):
         if (self.mass is None) == (self.material is None):
             raise ValueError("give mass or material (one of them)")
+        if self.material is not None and not self.thickness > 0:
+            raise ValueError("a sheet of a material needs a thickness > 0")
         if self.hinge_offset > self.chord:
             raise ValueError("hinge_offset must lie on the chord (at most the chord)")
+        for r in self.marker_radii:
+            if not self.root_offset <= r <= self.root_offset + self.span:
+                raise ValueError(f"marker radius {r * 1e3:g} mm lies off the span")
+        if self.marker_mass > 0 and not self.marker_radii:
+            raise ValueError('marker_mass is set but no marker_radii (e.g. ["7 mm", "13 mm"])')
         return self
 
     def planform(self) -> Rectangular:
@@ -151,11 +181,22 @@ class RectangularPlateTable(Strict):
 
     def build(self, aero, key: str = "wings") -> Wing:
         """The numerical wing, with ``aero`` as its aerodynamic model."""
-        props = self.planform().mass_properties(areal_density=self.density(key),
-                                                thickness=self.thickness)  # fmt: skip
+        plan = self.planform()
+        if self.mass is not None:
+            props = plan.mass_properties(mass=self.mass, thickness=self.thickness)
+        else:
+            props = plan.mass_properties(areal_density=self.density(key), thickness=self.thickness)
         inertia = np.array(props.inertia_W, dtype=float)
         inertia[1, 1] += self.extra_inertia
-        return _wing(inertia, props.mass, props.center_W, self.rotation, aero)
+        mass, center = float(props.mass), np.asarray(props.center_W, dtype=float)
+        if self.marker_radii:  # point masses at (r, 0, 0): about y_W and z_W, not the hinge
+            m = self.marker_mass
+            extra = m * sum(r**2 for r in self.marker_radii)
+            inertia = inertia + np.diag([0.0, extra, extra])
+            total = mass + m * len(self.marker_radii)
+            center = (mass * center + m * np.array([sum(self.marker_radii), 0.0, 0.0])) / total
+            mass = total
+        return _wing(inertia, mass, center, self.rotation, aero)
 
 
 class InertiaTableWing(Strict):
