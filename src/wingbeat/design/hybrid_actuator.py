@@ -25,13 +25,13 @@ from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, PassiveAeroIntegrals
+from wingbeat.design.components.wings import kinematic_or_angle
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.flapping import FlappingSystem, SinusoidalVoltage, Wing
 from wingbeat.dynamics.hybrid import CorrelatedFlappingSystem, HybridKinematics
 from wingbeat.errors import DesignError
 from wingbeat.geometry import Rectangular
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
-from wingbeat.units import parse_quantity
 
 __all__ = [
     "HybridActuatorDesign",
@@ -121,20 +121,7 @@ class WingTable(Strict):
         return self
 
 
-def _kinematic_or_angle(value):
-    """``"kinematic"`` -> None (resolved later); anything else must be an angle > 0."""
-    if value == "kinematic":
-        return None
-    try:
-        si = parse_quantity(value, "angle", key="")
-    except DesignError as err:
-        raise ValueError(f'{err.problem}; "kinematic" or {err.allowed}') from None
-    if not si > 0:
-        raise ValueError('must be "kinematic" or an angle greater than 0 rad')
-    return si
-
-
-_KinematicOrAngle = Annotated[float | None, BeforeValidator(_kinematic_or_angle)]
+_KinematicOrAngle = Annotated[float | None, BeforeValidator(kinematic_or_angle)]
 
 
 class RotationTable(Strict):

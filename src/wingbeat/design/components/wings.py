@@ -50,7 +50,7 @@ class FixedRotation(Strict):
     coordinates: ClassVar[bool] = False
 
 
-def _kinematic_or_angle(value):
+def kinematic_or_angle(value):
     """``"kinematic"`` -> None (resolved from the transmission); else an angle > 0 [rad]."""
     if value == "kinematic" or value is None:
         return None
@@ -74,7 +74,7 @@ class CorrelatedRotation(Strict):
     type: Literal["correlated"]
     mid_stroke_angle_of_attack: Quantity("angle", gt=0) = "45 deg"
     end_stroke_angle_of_attack: Quantity("angle", gt=0) = "90 deg"
-    reference_amplitude: Annotated[float | None, BeforeValidator(_kinematic_or_angle)]
+    reference_amplitude: Annotated[float | None, BeforeValidator(kinematic_or_angle)]
 
     coordinates: ClassVar[bool] = False
 
