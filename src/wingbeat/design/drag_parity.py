@@ -29,6 +29,7 @@ from wingbeat.aero.passive import (
     equivalent_rectangle,
 )
 from wingbeat.design.components.transmissions import FlexureTable
+from wingbeat.design.components.wings import inertia_tensor
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.flapping import (
     DragParityKinematics,
@@ -202,21 +203,7 @@ def resolve(design: DragParityDesign, source: str) -> ResolvedDragParity:
 
 def _wing(w: WingTable, design: DragParityDesign, hinge_stiffness: float, key: str) -> Wing:
     a = design.aero
-    iyy = w.inertia_yy if w.inertia_yy is not None else w.inertia_zz - w.inertia_xx
-    if iyy <= 0:
-        raise DesignError(
-            f"{key}.inertia_zz", w.inertia_zz, "must exceed inertia_xx for a flat wing"
-        )
-    inertia = np.array(
-        [[w.inertia_xx, w.inertia_xy, 0], [w.inertia_xy, iyy, 0], [0, 0, w.inertia_zz]]
-    )
-    if np.linalg.eigvalsh(inertia).min() <= 0:
-        raise DesignError(
-            f"{key}.inertia_xy",
-            w.inertia_xy,
-            "makes the inertia tensor indefinite (not a real body)",
-            f"|inertia_xy| < sqrt(inertia_xx·inertia_yy) = {np.sqrt(w.inertia_xx * iyy):.3g} kg*m**2",
-        )
+    inertia = inertia_tensor(w, key)
     rect = equivalent_rectangle(w.q_span, w.q_hinge, a.air_density)
     integrals = PassiveAeroIntegrals.from_moment_coefficients(
         w.q_span, w.q_hinge, w.q_rotation, a.air_density

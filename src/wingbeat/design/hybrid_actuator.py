@@ -25,7 +25,7 @@ from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, PassiveAeroIntegrals
-from wingbeat.design.components.wings import kinematic_or_angle
+from wingbeat.design.components.wings import check_angles_of_attack, kinematic_or_angle
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.flapping import FlappingSystem, SinusoidalVoltage, Wing
 from wingbeat.dynamics.hybrid import CorrelatedFlappingSystem, HybridKinematics
@@ -135,9 +135,7 @@ class RotationTable(Strict):
 
     @model_validator(mode="after")
     def _range(self):
-        for key in ("mid_stroke_angle_of_attack", "end_stroke_angle_of_attack"):
-            if getattr(self, key) > np.pi / 2 + 1e-12:
-                raise ValueError(f"{key} must be at most 90 deg")
+        check_angles_of_attack(self)
         return self
 
 

@@ -224,9 +224,7 @@ def _check_studies(design: VehicleDesign) -> None:
                 "a dc-motor on a dc-supply turning a crank-slider with fixed or correlated "
                 "wings, or remove the table",
             )  # fmt: skip
-    needs = {
-        "gear_ratio": (crank, "a dc-motor on a dc-supply"),
-        "phase_portraits": (d.transmission.type == "crank-slider", "a crank-slider transmission"),
+    needs = {  # beyond the crank drive every study needs
         "aero_torque": (d.aerodynamics.type == "stroke-torque" and d.transmission.type == "crank-slider",
                         "stroke-torque aerodynamics on a crank-slider"),
         "strength": (d.wings.type == "rectangular-plate" and d.wings.material is not None,

@@ -23,21 +23,13 @@ __all__ = ["datasets", "figures", "summary"]
 RPM = 60.0 / (2.0 * np.pi)
 SIDES = ("left", "right")
 
-#: actuator outputs shown as peaks in the summary: name -> (summary key, factor to display unit)
-_PEAKS = {
-    "current": ("max_current_A", 1.0),
-    "motor_torque": ("max_motor_torque_mN_m", 1e3),
-    "motor_speed": ("max_motor_speed_rpm", RPM),
-    "drive_force": ("max_drive_force_mN", 1e3),
-    "deflection": ("max_actuator_deflection_um", 1e6),
-}
-#: output labels for the figure: name -> (label, factor)
-_LABELS = {
-    "current": ("current [A]", 1.0),
-    "motor_torque": ("motor torque [mN·m]", 1e3),
-    "motor_speed": ("motor speed [rpm]", RPM),
-    "drive_force": ("actuator force [mN]", 1e3),
-    "deflection": ("actuator deflection [µm]", 1e6),
+#: actuator outputs in display units: name -> (summary key of the peak, plot label, factor)
+_OUTPUTS = {
+    "current": ("max_current_A", "current [A]", 1.0),
+    "motor_torque": ("max_motor_torque_mN_m", "motor torque [mN·m]", 1e3),
+    "motor_speed": ("max_motor_speed_rpm", "motor speed [rpm]", RPM),
+    "drive_force": ("max_drive_force_mN", "actuator force [mN]", 1e3),
+    "deflection": ("max_actuator_deflection_um", "actuator deflection [µm]", 1e6),
 }
 
 
@@ -83,7 +75,7 @@ def summary(r: VehicleRun | CrankDriveRun) -> dict:
     out["mean_actuator_power_mW"] = _f(mean(r.power["actuator"]) * 1e3, 5)
     out["mean_aero_power_mW"] = _f(mean(r.power["aero"]) * 1e3, 5)
     out["power_balance_residual"] = float(f"{r.power_balance_residual:.3g}")
-    for name, (key, factor) in _PEAKS.items():
+    for name, (key, _, factor) in _OUTPUTS.items():
         if name in r.outputs:
             out[key] = _f(np.max(np.abs(r.outputs[name])) * factor, 4)
     return out
@@ -117,7 +109,7 @@ def figures(r: VehicleRun | CrankDriveRun) -> dict[str, plt.Figure]:
         return {}
     c = r.cycle
     phase = np.asarray(c.time) / c.period
-    outs = [n for n in _LABELS if n in r.outputs]
+    outs = [n for n in _OUTPUTS if n in r.outputs]
     fig, ax = plt.subplots(3, 1, figsize=(7.5, 8), sharex=True, layout="constrained")
     for i, side in enumerate(SIDES):
         ax[0].plot(phase, np.degrees(c.stroke[:, i]), color=f"C{i}", label=f"stroke φ, {side}")
@@ -127,7 +119,7 @@ def figures(r: VehicleRun | CrankDriveRun) -> dict[str, plt.Figure]:
     ax[0].set_ylabel("angle [deg]")
     ax[0].legend(fontsize=8, ncols=2, loc="best", framealpha=0.9)
     if outs:
-        label, factor = _LABELS[outs[0]]
+        _, label, factor = _OUTPUTS[outs[0]]
         ax[1].plot(phase, r.outputs[outs[0]] * factor, color="C2")
         ax[1].set_ylabel(label)
     for name, style in (("actuator", "-"), ("aero", "--"), ("stored", ":")):

@@ -80,9 +80,7 @@ class CorrelatedRotation(Strict):
 
     @model_validator(mode="after")
     def _range(self):
-        for key in ("mid_stroke_angle_of_attack", "end_stroke_angle_of_attack"):
-            if getattr(self, key) > np.pi / 2 + 1e-12:
-                raise ValueError(f"{key} must be at most 90 deg")
+        check_angles_of_attack(self)
         return self
 
     def correlation(self) -> RotationCorrelation:
@@ -199,6 +197,30 @@ class RectangularPlateTable(Strict):
         return _wing(inertia, mass, center, self.rotation, aero)
 
 
+def inertia_tensor(table, key: str) -> np.ndarray:
+    """The flat wing's inertia tensor about the W origin [kg m²] from a table with
+    ``inertia_xx``, ``inertia_yy`` (None: ``inertia_zz − inertia_xx``), ``inertia_zz`` and
+    ``inertia_xy``; DesignError naming ``key.…`` if it is not a real body."""
+    ixx, izz, ixy = table.inertia_xx, table.inertia_zz, table.inertia_xy
+    iyy = table.inertia_yy if table.inertia_yy is not None else izz - ixx
+    if iyy <= 0:
+        raise DesignError(f"{key}.inertia_zz", izz, "must exceed inertia_xx for a flat wing")
+    t = np.array([[ixx, ixy, 0], [ixy, iyy, 0], [0, 0, izz]])
+    if np.linalg.eigvalsh(t).min() <= 0:
+        raise DesignError(
+            f"{key}.inertia_xy", ixy, "makes the inertia tensor indefinite (not a real body)",
+            f"|inertia_xy| < sqrt(inertia_xx·inertia_yy) = {np.sqrt(ixx * iyy):.3g} kg*m**2",
+        )  # fmt: skip
+    return t
+
+
+def check_angles_of_attack(table) -> None:
+    """ValueError unless the mid- and end-stroke angles of attack are at most 90°."""
+    for key in ("mid_stroke_angle_of_attack", "end_stroke_angle_of_attack"):
+        if getattr(table, key) > np.pi / 2 + 1e-12:
+            raise ValueError(f"{key} must be at most 90 deg")
+
+
 class InertiaTableWing(Strict):
     """``type = "inertia-table"``: a wing given by its inertia about the W origin and its
     aerodynamic moment coefficients (``q_span = ½ρ∫c r³ dr``, ``q_hinge = ½ρ∫c² r² dr``,
@@ -219,19 +241,7 @@ class InertiaTableWing(Strict):
 
     def tensor(self, key: str = "wings") -> np.ndarray:
         """The inertia tensor [kg m²] (DesignError naming the key if it is not a real body)."""
-        iyy = self.inertia_yy if self.inertia_yy is not None else self.inertia_zz - self.inertia_xx
-        if iyy <= 0:
-            raise DesignError(f"{key}.inertia_zz", self.inertia_zz,
-                              "must exceed inertia_xx for a flat wing")  # fmt: skip
-        t = np.array([[self.inertia_xx, self.inertia_xy, 0], [self.inertia_xy, iyy, 0],
-                      [0, 0, self.inertia_zz]])  # fmt: skip
-        if np.linalg.eigvalsh(t).min() <= 0:
-            raise DesignError(
-                f"{key}.inertia_xy", self.inertia_xy,
-                "makes the inertia tensor indefinite (not a real body)",
-                f"|inertia_xy| < sqrt(inertia_xx·inertia_yy) = {np.sqrt(self.inertia_xx * iyy):.3g} kg*m**2",
-            )  # fmt: skip
-        return t
+        return inertia_tensor(self, key)
 
     def aero_integrals(self, rho: float) -> PassiveAeroIntegrals:
         """Integrals from the moment coefficients at air density ``rho``."""
