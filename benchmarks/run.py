@@ -225,12 +225,11 @@ def bench_drag_parity_steady(quick: bool) -> dict:
         periodic_steady_state_batch,
     )
     from wingbeat.cases import CASES
-    from wingbeat.design.drag_parity import build_flapping_system
     from wingbeat.design.load import load_design
 
     resolved = load_design(CASES["drag-parity"].design_path)
     rtol = 1e-8
-    model = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    model = arrays_as_leaves(resolved.system)  # the file's wings (Uncut), PARITy
     y0 = jnp.zeros(8)
     kw = dict(transient_periods=resolved.design.solver.transient_periods, rtol=rtol,
               atol=rtol * 1e-3)  # fmt: skip
@@ -300,7 +299,7 @@ def bench_drag_parity_steady(quick: bool) -> dict:
 # ----------------------------------------------------------------------------------------
 # Monte Carlo on a local Dask cluster
 # ----------------------------------------------------------------------------------------
-MC_SAMPLE = "wings.right_uncut.inertia_zz=normal(48.6 mg*mm**2, 1.5 mg*mm**2)"
+MC_SAMPLE = "wings.right.inertia_zz=normal(48.6 mg*mm**2, 1.5 mg*mm**2)"
 
 
 def _peak_rss_mb():
@@ -381,11 +380,10 @@ def _drag_parity_baseline_point(quick: bool):
 
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
-    from wingbeat.design.drag_parity import build_flapping_system
     from wingbeat.design.load import load_design
 
     resolved = load_design(CASES["drag-parity"].design_path)
-    model = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    model = arrays_as_leaves(resolved.system)  # the file's wings (Uncut), PARITy
     f = jax.jit(lambda t, y: model.vector_field(t, y))
     f(0.0, jnp.zeros(8)).block_until_ready()
 

@@ -84,13 +84,34 @@ def _edit_dp(old: str, new: str) -> str:
 
 BAD.update(
     {
-        "dp_unknown_wing": (
-            _edit_dp('left = "left_uncut"', 'left = "left_uncutt"'),
-            r"^wingbeat: error: trials\.uncut\.left: unknown wing \(got 'left_uncutt'; one of",
+        "dp_variant_unknown_key": (
+            _edit_dp('"wings.right.q_span" = "28.7', '"wings.right.q_spam" = "28.7'),
+            r"^wingbeat: error: variants\.one_cut\.set\.wings\.right\.q_spam: unknown key "
+            r".*allowed keys: .*q_span",
+        ),
+        "dp_variant_bad_value": (
+            _edit_dp('"wings.right.inertia_xy" = "-1.43', '"wings.right.inertia_xy" = "-14.3'),
+            r"^wingbeat: error: variants\.one_cut\.set\.wings\.right\.inertia_xy: makes the "
+            r"inertia tensor indefinite",
+        ),
+        "dp_variant_wrong_unit": (
+            _edit_dp(
+                '"wings.right.q_hinge" = "9.10 mg*mm**2"', '"wings.right.q_hinge" = "9.10 mm"'
+            ),
+            r"^wingbeat: error: variants\.two_cut\.set\.wings\.right\.q_hinge: wrong units",
+        ),
+        "dp_variants_without_study": (
+            _edit_dp("\n[studies.differential_lock]\n", "\n[studies]\n"),
+            r"^wingbeat: error: variants: variants are run by the differential-lock study only",
+        ),
+        "dp_lock_study_on_locked": (
+            _edit_dp('bar_half_length = "0.5 mm"', 'bar_half_length = "0.5 mm"\nlock = true'),
+            r"^wingbeat: error: studies\.differential_lock: this study needs a "
+            r"balance-bar-differential transmission with lock = false",
         ),
         "dp_indefinite_inertia": (
             _edit_dp('inertia_xy = "-1.56 mg*mm**2"', 'inertia_xy = "-15.6 mg*mm**2"'),
-            r"^wingbeat: error: wings\.left_uncut\.inertia_xy: makes the inertia tensor indefinite",
+            r"^wingbeat: error: wings\.left\.inertia_xy: makes the inertia tensor indefinite",
         ),
         "dp_cannot_assemble": (
             _edit_dp('crank_length = "', 'crank_length = "0.05 mm" #'),
@@ -101,8 +122,8 @@ BAD.update(
             r"^wingbeat: error: actuator\.stiffness: wrong units",
         ),
         "dp_negative_mass": (
-            _edit_dp('label = "Left, Uncut"', 'label = "Left, Uncut"\nmass = "-1 mg"'),
-            r"^wingbeat: error: wings\.left_uncut\.mass: must be greater than 0",
+            _edit_dp("# Left, Uncut", '# Left, Uncut\nmass = "-1 mg"'),
+            r"^wingbeat: error: wings\.left\.mass: must be greater than 0",
         ),
         "dp_flexure_both_ways": (
             _edit_dp(
@@ -166,7 +187,11 @@ def test_cases_lists_apparatus(tmp_path):
 def test_check_accepts_drag_parity(tmp_path):
     proc = _run(["check", "drag-parity"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "valid drag-parity design 'drag-parity' (transmission ratio" in proc.stdout
+    assert (
+        "valid vehicle design 'drag-parity' (linear-piezo → balance-bar-differential → "
+        "left-right (passive rotation, passive-rotation); forced at 110 Hz; 4 coordinates; "
+        "3 variants)"
+    ) in proc.stdout
 
 
 # ---- hybrid-actuator design -------------------------------------------------------------

@@ -196,7 +196,7 @@ def test_drag_parity_monte_carlo_point(tmp_path):
     strokes are equal and the mean yaw torque vanishes to round-off."""
     design = tomllib.loads(CASES["drag-parity"].design_path.read_text())
     design["solver"] = {"transient_periods": 5, "samples_per_period": 101, "rtol": 1e-6}
-    design["wings"]["right_uncut"] = dict(design["wings"]["left_uncut"])
+    design["wings"]["right"] = dict(design["wings"]["left"])
     spec = SweepSpec(samples=(parse_sample("drive.frequency=uniform(105 Hz, 115 Hz)"),),
                      n_samples=2, seed=1, chunk=CHUNK)  # fmt: skip
     ds = run_sweep(design, spec, tmp_path / "dp.nc")

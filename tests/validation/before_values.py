@@ -5,7 +5,8 @@ on main before the refactor (the commit is in that folder's README). A refactor 
 changes no physics must reproduce every number in it: :func:`assert_same_numbers`
 compares every numeric leaf at 1e-6 relative (values are rounded as the summary rounds
 them, so equal physics gives equal numbers) and every boolean and verdict exactly;
-paths (``source``, ``design``) are where the file was, not results, and are skipped.
+paths (``source``, ``design``) are where the file was, not results, and are skipped, as is
+``kind`` (the per-paper design format's name, which the composable format does not have).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import math
 from pathlib import Path
 
 DATA = Path(__file__).parent / "data" / "before_issue12"
-SKIP = {"source", "design"}
+SKIP = {"source", "design", "kind"}
 
 
 def before(case: str) -> dict:

@@ -14,7 +14,7 @@ import numpy as np
 
 from wingbeat.cases.apparatus import Row
 from wingbeat.studies.calibration import CalibratedKey
-from wingbeat.studies.drag_parity import DragParityRun, yaw_reduction_pct
+from wingbeat.studies.differential_lock import DifferentialLockRun, yaw_reduction_pct
 from wingbeat.studies.flapping_cycle import ROLL, YAW
 
 PAPER = {
@@ -32,7 +32,7 @@ PAPER = {
 
 #: The design-file keys :func:`calibrate` solves for, in the order of its ``params``.
 CALIBRATED = (
-    CalibratedKey("hinge.stiffness", "N*m/rad", "uN*m/rad", 4),
+    CalibratedKey("wings.rotation.hinge_stiffness", "N*m/rad", "uN*m/rad", 4),
     CalibratedKey("transmission.crank_length", "m", "mm", 5),
 )
 
@@ -41,7 +41,7 @@ CALIBRATED = (
 TARGETS = {"stroke_pp_deg": 100.0, "rotation_amplitude_deg": 60.0}
 
 
-def comparison(run: DragParityRun) -> list[Row]:
+def comparison(run: DifferentialLockRun) -> list[Row]:
     """Paper-vs-wingbeat rows."""
     c = run.cycles
     rows = []
@@ -70,7 +70,7 @@ def comparison(run: DragParityRun) -> list[Row]:
         )  # fmt: skip
     for trial, modes in c.items():
         p, b = modes["parity"], modes["baseline"]
-        label = run.resolved.design.trials[trial].label or trial
+        label = run.labels[trial]
         pm, bm = abs(p.mean_torque_B[ROLL]) * 1e6, abs(b.mean_torque_B[ROLL]) * 1e6
         pr, br = p.rms_torque_B[ROLL] * 1e6, b.rms_torque_B[ROLL] * 1e6
         rows.append(
@@ -116,13 +116,14 @@ def comparison(run: DragParityRun) -> list[Row]:
                 f"{rot_l[0]:.1f} → {rot_l[2]:.1f}; {rot_r[0]:.1f} → {rot_r[2]:.1f}", "deg",
                 "met" if falls else "miss", "Uncut → 2-Cut")
         )  # fmt: skip
-    res = run.resolved
+    d = run.resolved.design
     rows.append(
         Row("transmission ratio at rest", "not stated (family ≈ 2666)",
-            f"{res.transmission.transmission_ratio:.0f}", "rad/m", "calibrated", "1 / crank_length")
+            f"{d.transmission.linkage().transmission_ratio:.0f}", "rad/m", "calibrated",
+            "1 / crank_length")
     )  # fmt: skip
     rows.append(
-        Row("wing-hinge stiffness", "not stated", f"{res.design.hinge.stiffness * 1e6:.3g}",
+        Row("wing-hinge stiffness", "not stated", f"{d.wings.rotation.hinge_stiffness * 1e6:.3g}",
             "µN·m/rad", "calibrated", "")
     )  # fmt: skip
     return rows
@@ -147,7 +148,6 @@ def calibrate(resolved=None, params0=None, verbose=True):
 
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
-    from wingbeat.design.drag_parity import build_flapping_system
     from wingbeat.design.load import load_design
     from wingbeat.studies.calibration import calibrate as _calibrate
     from wingbeat.studies.flapping_cycle import cycle_metrics
@@ -155,7 +155,7 @@ def calibrate(resolved=None, params0=None, verbose=True):
     if resolved is None:
         resolved = load_design(CASES["drag-parity"].design_path)
     d = resolved.design
-    base = arrays_as_leaves(build_flapping_system(resolved, "uncut", "parity"))
+    base = arrays_as_leaves(resolved.system)  # the file's wings (Uncut), differential free
     period = 1.0 / d.drive.frequency
 
     def build(p):
@@ -174,7 +174,7 @@ def calibrate(resolved=None, params0=None, verbose=True):
         return jnp.array([jnp.mean(m["stroke_pp"]), jnp.mean(m["rotation_amplitude"])])
 
     if params0 is None:
-        params0 = [d.hinge.stiffness, resolved.transmission.crank_length]
+        params0 = [d.wings.rotation.hinge_stiffness, d.transmission.crank_length]
     # state scale for Newton: x ~ 0.2 mm, q2 ~ 0.05, ψ ~ 1 rad; rates × 2π f
     w = 2 * np.pi * d.drive.frequency
     q_scale = np.array([2e-4, 0.05, 1.0, 1.0])

@@ -2,8 +2,8 @@
 
 ``load_design(path)`` → a resolved design: the validated tables in SI plus what is
 built from them (:class:`~wingbeat.design.vehicle.ResolvedVehicle` for a composable
-design, with its ``system``; the per-paper kinds ``drag-parity`` and
-``hybrid-actuator`` have their own). Every problem
+design, with its ``system`` and its resolved ``[variants.*]``; the per-paper kind
+``hybrid-actuator`` has its own). Every problem
 raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 :class:`~wingbeat.errors.AssemblyError` (geometry that cannot assemble) or
 :class:`~wingbeat.errors.DesignFileError` (missing file, TOML syntax).
@@ -11,6 +11,7 @@ raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 import typing
 from collections.abc import Callable
@@ -20,14 +21,13 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from wingbeat.design import drag_parity, hybrid_actuator, vehicle
+from wingbeat.design import hybrid_actuator, vehicle
 from wingbeat.design.components import FAMILIES
-from wingbeat.design.drag_parity import ResolvedDragParity
 from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
 from wingbeat.design.kind import is_vehicle, kind_of
 from wingbeat.design.values import apply_overrides
 from wingbeat.design.vehicle import ResolvedVehicle
-from wingbeat.errors import DesignError, DesignFileError
+from wingbeat.errors import AssemblyError, DesignError, DesignFileError
 
 
 @dataclass(frozen=True)
@@ -39,7 +39,6 @@ class DesignKind:
 
 
 KINDS: dict[str, DesignKind] = {
-    "drag-parity": DesignKind(drag_parity.DragParityDesign, drag_parity.resolve),
     "hybrid-actuator": DesignKind(hybrid_actuator.HybridActuatorDesign, hybrid_actuator.resolve),
     "vehicle": DesignKind(vehicle.VehicleDesign, vehicle.resolve),
 }
@@ -63,7 +62,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 def validate(
     data: dict[str, Any], source: str = "<design>"
-) -> ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
+) -> ResolvedHybridActuator | ResolvedVehicle:
     """Validate a parsed design table and build its derived objects.
 
     Raises
@@ -83,12 +82,34 @@ def validate(
         design = entry.schema.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc, data, entry.schema) from None
-    return entry.resolve(design, source)
+    resolved = entry.resolve(design, source)
+    if isinstance(resolved, ResolvedVehicle) and design.variants:
+        resolved = dataclasses.replace(resolved, variants=_variants(design, data, source))
+    return resolved
+
+
+def _variants(design, data: dict, source: str) -> tuple:
+    """Each ``[variants.NAME]``: the file's tables with its ``set`` applied, validated and
+    resolved like a design file; errors name ``variants.NAME.set.KEY``."""
+    base = {k: v for k, v in data.items() if k != "variants"}
+    out = []
+    for name, var in design.variants.items():
+        where = f"variants.{name}.set"
+        try:
+            resolved = validate(apply_overrides(base, var.set), source)
+        except DesignError as err:
+            hit = next((k for k in var.set if err.key == k or err.key.startswith(k + ".")), None)
+            key = f"{where}.{err.key}" if hit else f"{where} (gives {err.key})"
+            raise DesignError(key, err.value, err.problem, err.allowed) from None
+        except AssemblyError as err:
+            raise AssemblyError(f"{where}: {err}") from None
+        out.append(vehicle.Variant(name, var.label or name, resolved))
+    return tuple(out)
 
 
 def load_design(
     path: str | Path, overrides: dict[str, object] | None = None
-) -> ResolvedDragParity | ResolvedHybridActuator | ResolvedVehicle:
+) -> ResolvedHybridActuator | ResolvedVehicle:
     """Read and validate a design file (see :func:`validate`).
 
     ``overrides`` sets values at dotted keys before validation, as a user would write

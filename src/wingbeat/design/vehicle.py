@@ -37,6 +37,7 @@ from wingbeat.errors import DesignError
 
 __all__ = [
     "ResolvedVehicle",
+    "Variant",
     "VehicleDesign",
     "build_system",
     "crank_drive",
@@ -65,6 +66,18 @@ class SolverTable(Strict):
     rtol: PositiveFloat = 1e-9
 
 
+class VariantTable(Strict):
+    """``[variants.NAME]``: the design with some values changed, run as one more trial.
+
+    ``set`` maps design keys to values written as in the file (``"wings.right.inertia_zz"
+    = "42.0 mg*mm**2"``); each variant is validated like a design file of its own
+    (:func:`wingbeat.design.load.validate`), so its errors name ``variants.NAME.set.KEY``.
+    """
+
+    label: str = ""
+    set: dict[str, str | float] = Field(default_factory=dict)
+
+
 class VehicleDesign(Strict):
     """A complete composable design, units resolved to SI."""
 
@@ -76,7 +89,17 @@ class VehicleDesign(Strict):
     aerodynamics: one_of(AERODYNAMICS)
     solver: SolverTable = SolverTable()
     studies: Studies = Studies()
+    variants: dict[str, VariantTable] = Field(default_factory=dict)
     notes: dict[str, str] = Field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One ``[variants.NAME]`` of a design: its name, label and resolved design."""
+
+    name: str
+    label: str
+    resolved: ResolvedVehicle
 
 
 @dataclass(frozen=True)
@@ -93,12 +116,20 @@ class ResolvedVehicle:
         :class:`~wingbeat.dynamics.crank_drive.CrankDrive` (:func:`crank_drive`), which
         compiles about 4× faster (tests check the two are equal at random states).
     source : str
+    variants : tuple of Variant
+        The design's ``[variants.*]``, each resolved (set by
+        :func:`wingbeat.design.load.validate`, which has the file's text to apply them to).
     """
 
     design: VehicleDesign
     system: FlappingSystem | CrankDrive
     source: str
+    variants: tuple[Variant, ...] = ()
     kind: ClassVar[str] = "vehicle"
+
+    def trials(self) -> tuple[Variant, ...]:
+        """The variants, or the design itself as the one trial ``"design"`` if it has none."""
+        return self.variants or (Variant("design", self.design.meta.name, self),)
 
     @property
     def general_system(self) -> FlappingSystem:
@@ -122,18 +153,22 @@ class ResolvedVehicle:
         else:
             how = f"forced at {d.drive.frequency:g} Hz"
         n = len(self.system.coordinate_names)
-        return (
+        out = (
             f"{act} → {d.transmission.type} → {d.wings.type} "
             f"({d.wings.rotation.type} rotation, {d.aerodynamics.type}); {how}; "
             f"{n} coordinate{'s' if n != 1 else ''}"
         )
+        if self.variants:
+            out += f"; {len(self.variants)} variants"
+        return out
 
 
 def build_system(design: VehicleDesign) -> FlappingSystem:
     """The numerical system of a validated design (DesignError / AssemblyError naming the key).
 
-    The actuator drives the transmission's input; the transmission carries two mirrored
-    wings (left, right); each wing gets the aerodynamic model; the drive feeds the actuator.
+    The actuator drives the transmission's input; the transmission carries the left and
+    the right wing (``wings.sides()``: one wing mirrored, or a ``left-right`` pair); each
+    wing gets the aerodynamic model; the drive feeds the actuator.
     """
     act_t, tr_t, wings_t, aero_t = (
         design.actuator,
@@ -162,11 +197,13 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "wings.rotation.type", wings_t.rotation.type,
             f"the {tr_t.type} model carries passively rotating wings", '"passive"',
         )  # fmt: skip
-    aero = aero_t.build(wings_t, key="aerodynamics")
-    if wings_t.type == "inertia-table":
-        wing = wings_t.build(aero, aero_t.air_density, key="wings")
-    else:
-        wing = wings_t.build(aero, key="wings")
+    wings = []
+    for side, key in wings_t.sides("wings"):
+        aero = aero_t.build(side, key="aerodynamics")
+        if side.type == "inertia-table":
+            wings.append(side.build(aero, aero_t.air_density, key=key))
+        else:
+            wings.append(side.build(aero, key=key))
     kin = tr_t.kinematics(passive, key="transmission")
     actuator = act_t.build()  # a gear train's errors carry their key path
     if design.drive.type == "dc-supply" and (
@@ -180,7 +217,7 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
         )  # fmt: skip
     return FlappingSystem(
         kinematics=kin,
-        wings=(wing, wing),
+        wings=tuple(wings),
         flexure_stiffness=tr_t.flexure_stiffness(key="transmission"),
         actuators=(actuator,),
         drives=(design.drive.build(),),
@@ -216,7 +253,7 @@ def _check_studies(design: VehicleDesign) -> None:
     st, d = design.studies, design
     crank = (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
              and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates)  # fmt: skip
-    for name in type(st).model_fields:
+    for name in st.CRANK:
         if getattr(st, name) is not None and not crank:
             raise DesignError(
                 f"studies.{name}", "present",
@@ -229,11 +266,25 @@ def _check_studies(design: VehicleDesign) -> None:
                         "stroke-torque aerodynamics on a crank-slider"),
         "strength": (d.wings.type == "rectangular-plate" and d.wings.material is not None,
                      "a rectangular-plate wing of a named material"),
+        "differential_lock": (d.transmission.type == "balance-bar-differential"
+                              and not getattr(d.transmission, "lock", True),
+                              "a balance-bar-differential transmission with lock = false"),
     }  # fmt: skip
     for name, (ok, what) in needs.items():
         if getattr(st, name) is not None and not ok:
             raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
                               "remove the table or change the components")  # fmt: skip
+    if d.variants and st.differential_lock is None:
+        raise DesignError(
+            "variants", sorted(d.variants),
+            "variants are run by the differential-lock study only, so far",
+            "add [studies.differential_lock] or remove the variants",
+        )  # fmt: skip
+    for name, var in d.variants.items():
+        for key in var.set:
+            if key.split(".")[0] in ("variants", "meta", "studies"):
+                raise DesignError(f"variants.{name}.set", key, "a variant cannot change this",
+                                  "keys of the component and solver tables")  # fmt: skip
 
 
 def resolve(design: VehicleDesign, source: str) -> ResolvedVehicle:

@@ -15,7 +15,6 @@ from types import ModuleType
 from wingbeat.errors import DesignError
 
 REPORTS: dict[str, str] = {
-    "drag-parity": "wingbeat.reports.drag_parity",
     "vehicle": "wingbeat.reports.vehicle",
     "hybrid-actuator": "wingbeat.reports.hybrid_actuator",
 }

@@ -1,7 +1,8 @@
 """Reports of a vehicle run: the JSON-able summary, figures and netCDF datasets.
 
-Everything here reads a :class:`~wingbeat.studies.vehicle.VehicleRun`; nothing here calls
-a solver. Display units: Hz, deg, mN, mW, A, mN·m, rpm, µm — the same as the bundled
+Everything here reads a :class:`~wingbeat.studies.vehicle.VehicleRun` (or hands a crank
+drive's or a differential-lock study's run to :mod:`.crank_drive` /
+:mod:`.differential_lock`); nothing here calls a solver. Display units: Hz, deg, mN, mW, A, mN·m, rpm, µm — the same as the bundled
 cases' summaries.
 """
 
@@ -14,8 +15,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.reports import crank_drive  # noqa: E402
+from wingbeat.reports import crank_drive, differential_lock  # noqa: E402
 from wingbeat.studies.crank_drive import CrankDriveRun  # noqa: E402
+from wingbeat.studies.differential_lock import DifferentialLockRun  # noqa: E402
 from wingbeat.studies.vehicle import VehicleRun  # noqa: E402
 
 __all__ = ["datasets", "figures", "summary"]
@@ -38,10 +40,12 @@ def _f(x, nd=4):
     return round(x, nd) if np.isfinite(x) else None
 
 
-def summary(r: VehicleRun | CrankDriveRun) -> dict:
+def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict:
     """JSON-able summary (keys carry the display unit)."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.summary(r)
+    if isinstance(r, DifferentialLockRun):
+        return differential_lock.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -81,10 +85,12 @@ def summary(r: VehicleRun | CrankDriveRun) -> dict:
     return out
 
 
-def datasets(r: VehicleRun | CrankDriveRun) -> dict[str, xr.Dataset]:
+def datasets(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict[str, xr.Dataset]:
     """The steady cycle (wing motion, loads, outputs, power) as one dataset."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.datasets(r)
+    if isinstance(r, DifferentialLockRun):
+        return differential_lock.datasets(r)
     from wingbeat import __version__
 
     if r.cycle is None:
@@ -101,10 +107,12 @@ def datasets(r: VehicleRun | CrankDriveRun) -> dict[str, xr.Dataset]:
     return {"steady_state": ds}
 
 
-def figures(r: VehicleRun | CrankDriveRun) -> dict[str, plt.Figure]:
+def figures(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict[str, plt.Figure]:
     """The steady cycle: wing angles, actuator outputs and the power balance."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.figures(r)
+    if isinstance(r, DifferentialLockRun):
+        return differential_lock.figures(r)
     if not r.solution.success:
         return {}
     c = r.cycle

@@ -18,7 +18,6 @@ from types import ModuleType
 from wingbeat.errors import DesignError
 
 STUDIES: dict[str, str] = {
-    "drag-parity": "wingbeat.studies.drag_parity",
     "vehicle": "wingbeat.studies.vehicle",
     "hybrid-actuator": "wingbeat.studies.hybrid_actuator",
 }

@@ -195,7 +195,7 @@ class CalibratedKey:
 
 def calibrated_values(keys: tuple[CalibratedKey, ...], params) -> dict[str, str]:
     """The calibrated ``params`` (SI, in the order of ``keys``) as design-file literals,
-    e.g. ``{"hinge.stiffness": '"4.2290 uN*m/rad"'}``."""
+    e.g. ``{"wings.rotation.hinge_stiffness": '"4.2290 uN*m/rad"'}``."""
     from wingbeat.units import convert
 
     out = {}

@@ -472,6 +472,12 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
         ) from None  # fmt: skip
 
 
+def swept_design(design: dict) -> dict:
+    """The design a sweep varies: the file's own tables, without its ``[variants.*]``
+    (variants are trials of the design's studies, not points of a sweep)."""
+    return {k: v for k, v in design.items() if k != "variants"}
+
+
 def _chunks(spec: SweepSpec) -> list[tuple[int, int]]:
     n = spec.n_points
     return [(a, min(a + spec.chunk, n)) for a in range(0, n, spec.chunk)]
@@ -508,6 +514,7 @@ def run_sweep(
     -------
     xarray.Dataset or None (stopped early)
     """
+    design = swept_design(design)
     check_sweep(design, spec)
     out = Path(out)
     parts = Path(str(out) + ".parts")

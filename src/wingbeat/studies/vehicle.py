@@ -112,9 +112,12 @@ def cycle_outputs(system, solution: PeriodicSolution) -> tuple[dict, dict]:
 
 def run(resolved: ResolvedVehicle, progress=None):
     """Steady state, cycle metrics, outputs and power balance of a vehicle design
-    (a :class:`VehicleRun`), or, for a crank drive whose only coordinate is the crank
+    (a :class:`VehicleRun`); for a crank drive whose only coordinate is the crank
     angle, :func:`wingbeat.studies.crank_drive.run_crank_drive`'s
-    :class:`~wingbeat.studies.crank_drive.CrankDriveRun`.
+    :class:`~wingbeat.studies.crank_drive.CrankDriveRun`; for a design with
+    ``[studies.differential_lock]``,
+    :func:`wingbeat.studies.differential_lock.run_differential_lock`'s
+    :class:`~wingbeat.studies.differential_lock.DifferentialLockRun`.
 
     Parameters
     ----------
@@ -126,6 +129,10 @@ def run(resolved: ResolvedVehicle, progress=None):
 
     if is_crank_drive(resolved.system):  # the crank-angle solver and the crank studies
         return run_crank_drive(resolved, progress)
+    if resolved.design.studies.differential_lock is not None:
+        from wingbeat.studies.differential_lock import run_differential_lock
+
+        return run_differential_lock(resolved, progress)
     say = progress or (lambda _msg: None)
     system = arrays_as_leaves(resolved.system)
     say("autonomous periodic orbit" if system.autonomous else "periodic steady state")
@@ -153,30 +160,45 @@ def _sweep_model(resolved: ResolvedVehicle):
     return arrays_as_leaves(resolved.system)
 
 
-def _sweep_metrics(model, ts, ys):
-    """Steady-period metrics (SI; jittable)."""
-    from wingbeat.studies.flapping_cycle import cycle_metrics
+def _sweep_metrics(lag: bool):
+    def metrics(model, ts, ys):
+        """Steady-period metrics (SI; jittable)."""
+        from wingbeat.studies.flapping_cycle import ROLL, YAW, cycle_metrics
 
-    m = cycle_metrics(model, ts, ys, ts[-1])
-    loads = jax.vmap(model.body_loads)(ts, ys)
-    f = jnp.mean(loads["force_B"][:-1], axis=0)
-    power = jax.vmap(model.power_balance)(ts, ys)
-    out = {}
-    for i, side in enumerate(("left", "right")):
-        out[f"stroke_pp_{side}"] = m["stroke_pp"][i]
-        out[f"rotation_amplitude_{side}"] = m["rotation_amplitude"][i]
-        out[f"mean_lift_{side}"] = f[i, 2]
-    out["mean_actuator_power"] = jnp.mean(power["actuator"][:-1])
-    return out
+        m = cycle_metrics(model, ts, ys, ts[-1])
+        loads = jax.vmap(model.body_loads)(ts, ys)
+        f = jnp.mean(loads["force_B"][:-1], axis=0)
+        tq = jnp.sum(loads["torque_B"][:-1], axis=1)
+        mean, rms = jnp.mean(tq, axis=0), jnp.sqrt(jnp.mean(tq**2, axis=0))
+        power = jax.vmap(model.power_balance)(ts, ys)
+        out = {}
+        for i, side in enumerate(("left", "right")):
+            out[f"stroke_pp_{side}"] = m["stroke_pp"][i]
+            out[f"rotation_amplitude_{side}"] = m["rotation_amplitude"][i]
+            if lag:
+                out[f"rotation_lag_{side}"] = m["rotation_lag"][i]
+            out[f"mean_lift_{side}"] = f[i, 2]
+        out.update(
+            mean_roll_torque=mean[ROLL], rms_roll_torque=rms[ROLL],
+            mean_yaw_torque=mean[YAW], rms_yaw_torque=rms[YAW],
+        )  # fmt: skip
+        out["mean_actuator_power"] = jnp.mean(power["actuator"][:-1])
+        return out
+
+    return metrics
 
 
-def _forced_sweep_point():
+def _forced_sweep_point(lag: bool):
     from wingbeat.studies.sweep import PointProtocol
 
     units = {}
     for side in ("left", "right"):
-        units |= {f"stroke_pp_{side}": "rad", f"rotation_amplitude_{side}": "rad",
-                  f"mean_lift_{side}": "N"}  # fmt: skip
+        units |= {f"stroke_pp_{side}": "rad", f"rotation_amplitude_{side}": "rad"}
+        if lag:
+            units[f"rotation_lag_{side}"] = "rad"
+        units[f"mean_lift_{side}"] = "N"
+    units |= {k: "N m" for k in ("mean_roll_torque", "rms_roll_torque", "mean_yaw_torque",
+                                 "rms_yaw_torque")}  # fmt: skip
     units |= {"mean_actuator_power": "W", "max_floquet_multiplier": "1"}
 
     def solver(resolved):
@@ -185,18 +207,23 @@ def _forced_sweep_point():
                 "rtol": s.rtol, "atol": s.rtol * 1e-3}  # fmt: skip
 
     return PointProtocol(build=_sweep_model, y_guess=lambda model: model.initial_state(),
-                         metrics=_sweep_metrics, units=units, solver=solver)  # fmt: skip
+                         metrics=_sweep_metrics(lag), units=units, solver=solver)  # fmt: skip
 
 
 def sweep_point(resolved: ResolvedVehicle):
     """How ``wingbeat sweep`` evaluates a composable design: a crank drive by the batched
     crank-angle orbit solver (flapping frequency, motor torque and speed peaks, Floquet
-    multiplier); a forced vehicle by its steady cycle's stroke, rotation and lift per wing
+    multiplier); a forced vehicle (the design itself, not its variants) by its steady
+    cycle's stroke, rotation (and, for passively rotating wings, the rotation's lag behind
+    the stroke) and lift per wing, the mean and RMS roll and yaw torques on the airframe
     and the mean actuator power."""
     from wingbeat.studies.crank_drive import SWEEP_POINT as CRANK
     from wingbeat.studies.crank_drive import is_crank_drive
 
-    return CRANK if is_crank_drive(resolved.system) else _FORCED
+    if is_crank_drive(resolved.system):
+        return CRANK
+    return _FORCED_PASSIVE if resolved.design.wings.rotation.type == "passive" else _FORCED
 
 
-_FORCED = _forced_sweep_point()
+_FORCED = _forced_sweep_point(lag=False)
+_FORCED_PASSIVE = _forced_sweep_point(lag=True)

@@ -7,7 +7,7 @@ tables, each with a ``type`` that selects its schema:
 - ``[drive]`` — :data:`DRIVES` (:mod:`.drives`)
 - ``[transmission]`` — :data:`TRANSMISSIONS` (:mod:`.transmissions`)
 - ``[wings]`` — :data:`WINGS` (:mod:`.wings`), with ``[wings.rotation]`` —
-  :data:`ROTATIONS`
+  :data:`ROTATIONS` (and, for a ``left-right`` pair, ``[wings.left]`` / ``[wings.right]``)
 - ``[aerodynamics]`` — :data:`AERODYNAMICS` (:mod:`.aerodynamics`)
 
 Each registry below is the one place a type is added: write its table class (a
@@ -43,6 +43,7 @@ TRANSMISSIONS = {
 WINGS = {
     "rectangular-plate": wings.RectangularPlateTable,
     "inertia-table": wings.InertiaTableWing,
+    "left-right": wings.WingPairTable,
 }
 ROTATIONS = wings.ROTATIONS  # registered next to the wing tables, which embed them
 AERODYNAMICS = {
@@ -57,6 +58,8 @@ FAMILIES = {
     "transmission": TRANSMISSIONS,
     "wings": WINGS,
     "wings.rotation": ROTATIONS,
+    "wings.left": wings.GEOMETRIES,
+    "wings.right": wings.GEOMETRIES,
     "aerodynamics": AERODYNAMICS,
 }
 """Table key -> registry, for error messages and documentation."""

@@ -1,13 +1,16 @@
 """``[studies.*]`` tables: the trade studies a design asks for, each run only if present.
 
 The crank-drive studies of Rayman, Jawad & Vejdani (gear ratio × voltage, phase
-portraits, aerodynamic torque over a cycle, wing strength, start-up transient). A study
+portraits, aerodynamic torque over a cycle, wing strength, start-up transient) and the
+differential-lock comparison of Sreetharan & Wood. A study
 table is one field of :class:`Studies` (the registry of study tables) and one runner in
 :mod:`wingbeat.studies`; :func:`wingbeat.design.vehicle.resolve` checks that the design
 can run it (e.g. a gear study needs a geared motor on a constant supply).
 """
 
 from __future__ import annotations
+
+from typing import ClassVar
 
 from pydantic import Field
 
@@ -50,6 +53,13 @@ class TransientStudy(Strict):
     duration: Quantity("time", gt=0)
 
 
+class DifferentialLockStudy(Strict):
+    """``[studies.differential_lock]``: each variant of the design (``[variants.*]``, or the
+    design itself if it has none) solved twice, with the balance-bar differential free
+    ("parity", Sreetharan & Wood's Drag PARITy) and locked ("baseline", φ_L = φ_R: a
+    conventional transmission); the report compares airframe torques of the two. No keys."""
+
+
 class Studies(Strict):
     """``[studies]``: optional trade studies run with the design."""
 
@@ -58,3 +68,9 @@ class Studies(Strict):
     aero_torque: AeroTorqueStudy | None = None
     strength: StrengthStudy | None = None
     transient: TransientStudy | None = None
+    differential_lock: DifferentialLockStudy | None = None
+
+    CRANK: ClassVar[tuple[str, ...]] = (
+        "gear_ratio", "phase_portraits", "aero_torque", "strength", "transient",
+    )  # fmt: skip
+    """The studies that run on a crank drive's crank-angle model."""

@@ -1,4 +1,8 @@
-"""``[wings]`` tables: the wing (the same on both sides, mirrored) and how it rotates.
+"""``[wings]`` tables: the wings and how they rotate.
+
+A ``rectangular-plate`` or ``inertia-table`` is one wing, the same on both sides
+(mirrored); a ``left-right`` pair has a ``[wings.left]`` and a ``[wings.right]`` of either
+type that differ. Every wings table says what it puts on each side with ``sides()``.
 
 Geometry and mass come from a ``rectangular-plate`` (span, chord, thickness, material or
 mass, where the hinge sits) or an ``inertia-table`` (the inertia tensor and the
@@ -119,7 +123,7 @@ def _wing(inertia, mass, center, rotation, aero) -> Wing:
     )
 
 
-class RectangularPlateTable(Strict):
+class RectangularPlateGeometry(Strict):
     """``type = "rectangular-plate"``: a flat rectangular sheet.
 
     ``root_offset`` is the root's distance from the stroke axis; the hinge line (the
@@ -142,7 +146,6 @@ class RectangularPlateTable(Strict):
     extra_inertia: Quantity("moment_of_inertia", ge=0) = "0 kg*m**2"
     marker_mass: Quantity("mass", ge=0) = "0 kg"
     marker_radii: list[Quantity("length", gt=0)] = Field(default_factory=list)
-    rotation: Rotation
 
     @model_validator(mode="after")
     def _mass_or_material(self):
@@ -197,6 +200,17 @@ class RectangularPlateTable(Strict):
         return _wing(inertia, mass, center, self.rotation, aero)
 
 
+class RectangularPlateTable(RectangularPlateGeometry):
+    """``[wings] type = "rectangular-plate"``: both wings this sheet (mirrored), rotating
+    as ``[wings.rotation]`` says."""
+
+    rotation: Rotation
+
+    def sides(self, key: str = "wings") -> tuple:
+        """``((left table, its key), (right table, its key))``: this wing on both sides."""
+        return ((self, key), (self, key))
+
+
 def inertia_tensor(table, key: str) -> np.ndarray:
     """The flat wing's inertia tensor about the W origin [kg m²] from a table with
     ``inertia_xx``, ``inertia_yy`` (None: ``inertia_zz − inertia_xx``), ``inertia_zz`` and
@@ -221,7 +235,7 @@ def check_angles_of_attack(table) -> None:
             raise ValueError(f"{key} must be at most 90 deg")
 
 
-class InertiaTableWing(Strict):
+class InertiaTableGeometry(Strict):
     """``type = "inertia-table"``: a wing given by its inertia about the W origin and its
     aerodynamic moment coefficients (``q_span = ½ρ∫c r³ dr``, ``q_hinge = ½ρ∫c² r² dr``,
     ``q_rotation``), as in the Drag PARITy paper's Table I. ``inertia_yy`` defaults to
@@ -237,7 +251,6 @@ class InertiaTableWing(Strict):
     q_hinge: Quantity("moment_of_inertia", gt=0)
     q_rotation: Quantity("moment_of_inertia", gt=0)
     mass: Quantity("mass", gt=0) | None = None
-    rotation: Rotation
 
     def tensor(self, key: str = "wings") -> np.ndarray:
         """The inertia tensor [kg m²] (DesignError naming the key if it is not a real body)."""
@@ -257,3 +270,55 @@ class InertiaTableWing(Strict):
         chord = rect.chord_length
         mass = self.mass if self.mass is not None else 3.0 * self.inertia_xx / chord**2
         return _wing(t, mass, np.array([rect.span / 2, chord / 2, 0.0]), self.rotation, aero)
+
+
+class InertiaTableWing(InertiaTableGeometry):
+    """``[wings] type = "inertia-table"``: both wings this one (mirrored), rotating as
+    ``[wings.rotation]`` says."""
+
+    rotation: Rotation
+
+    def sides(self, key: str = "wings") -> tuple:
+        """``((left table, its key), (right table, its key))``: this wing on both sides."""
+        return ((self, key), (self, key))
+
+
+SINGLE_WINGS = {"rectangular-plate": RectangularPlateTable, "inertia-table": InertiaTableWing}
+"""One wing's table type -> its table with a rotation (what a side of a pair becomes)."""
+
+GEOMETRIES = {"rectangular-plate": RectangularPlateGeometry, "inertia-table": InertiaTableGeometry}
+"""``[wings.left]`` / ``[wings.right]`` types of a ``left-right`` pair."""
+
+Geometry = Annotated[Union[tuple(GEOMETRIES.values())], Field(discriminator="type")]  # noqa: UP007
+
+
+class WingPairTable(Strict):
+    """``type = "left-right"``: a left and a right wing that differ (a cut membrane, a
+    fabrication asymmetry). ``[wings.left]`` and ``[wings.right]`` are each a
+    ``rectangular-plate`` or an ``inertia-table`` (without a rotation table); both wings
+    rotate as ``[wings.rotation]`` says (the same hinge on both sides)."""
+
+    type: Literal["left-right"]
+    left: Geometry
+    right: Geometry
+    rotation: Rotation
+
+    @model_validator(mode="after")
+    def _same_type(self):
+        if self.left.type != self.right.type:
+            raise ValueError(
+                f"left is a {self.left.type} and right a {self.right.type}; give both sides "
+                "the same wing type"
+            )
+        return self
+
+    def sides(self, key: str = "wings") -> tuple:
+        """``((left table, its key), (right table, its key))``, each a one-wing table with
+        this pair's rotation."""
+        out = []
+        for side in ("left", "right"):
+            g = getattr(self, side)
+            fields = {k: getattr(g, k) for k in type(g).model_fields}
+            table = SINGLE_WINGS[g.type].model_construct(**fields, rotation=self.rotation)
+            out.append((table, f"{key}.{side}"))
+        return tuple(out)

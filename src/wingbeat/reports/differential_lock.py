@@ -1,8 +1,8 @@
-"""Reports of a drag-parity run: the JSON-able summary, figures and netCDF datasets.
+"""Reports of a differential-lock study: the JSON-able summary, figures and netCDF datasets.
 
-Everything here reads a :class:`~wingbeat.studies.drag_parity.DragParityRun` (made by
-:func:`wingbeat.studies.drag_parity.run`); nothing here calls a solver. Display units:
-deg, mN, mN·mm.
+Everything here reads a :class:`~wingbeat.studies.differential_lock.DifferentialLockRun`
+(made by :func:`wingbeat.studies.differential_lock.run_differential_lock`); nothing here
+calls a solver. Display units: deg, mN, mN·mm, µN·m/rad.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.studies.drag_parity import DragParityRun, yaw_reduction_pct  # noqa: E402
+from wingbeat.studies.differential_lock import DifferentialLockRun, yaw_reduction_pct  # noqa: E402
 from wingbeat.studies.flapping_cycle import PITCH, ROLL, YAW, FlappingCycle  # noqa: E402
 
 MN_MM = 1e6  # N m -> mN mm
@@ -61,33 +61,34 @@ def cycle_summary(c: FlappingCycle) -> dict:
     }
 
 
-def summary(r: DragParityRun) -> dict:
+def summary(r: DifferentialLockRun) -> dict:
     """JSON-able summary (display units)."""
     d = r.resolved.design
     trials = {}
     for name, modes in r.cycles.items():
         block = {m: cycle_summary(c) for m, c in modes.items()}
-        block["label"] = d.trials[name].label or name
+        block["label"] = r.labels[name]
         block["yaw_reduction_pct"] = _f(yaw_reduction_pct(modes["parity"], modes["baseline"]), 2)
         trials[name] = block
-    conv = all(c.success for modes in r.cycles.values() for c in modes.values())
-    return {
+    actuator = r.resolved.system.actuators[0]
+    out = {
         "case": d.meta.name,
-        "kind": d.meta.kind,
         "design": r.resolved.source,
-        "converged": conv,
+        "converged": r.success,
         "drive_frequency_hz": d.drive.frequency,
-        "actuator_force_amplitude_mN": _f(
-            r.resolved.actuator.force_per_volt * d.drive.voltage_amplitude * 1e3, 3
+        "actuator_force_amplitude_mN": _f(actuator.force_per_volt * d.drive.amplitude * 1e3, 3),
+        "transmission_ratio_rad_per_m": _f(d.transmission.linkage().transmission_ratio, 1),
+        "flexure_stiffness_uN_m_per_rad": _f(
+            d.transmission.flexure.resolve("transmission.flexure") * 1e6, 4
         ),
-        "transmission_ratio_rad_per_m": _f(r.resolved.transmission.transmission_ratio, 1),
-        "flexure_stiffness_uN_m_per_rad": _f(r.resolved.flexure_stiffness * 1e6, 4),
-        "hinge_stiffness_uN_m_per_rad": _f(d.hinge.stiffness * 1e6, 4),
-        "trials": trials,
     }
+    if d.wings.rotation.type == "passive":
+        out["hinge_stiffness_uN_m_per_rad"] = _f(d.wings.rotation.hinge_stiffness * 1e6, 4)
+    out["trials"] = trials
+    return out
 
 
-def datasets(r: DragParityRun) -> dict[str, xr.Dataset]:
+def datasets(r: DifferentialLockRun) -> dict[str, xr.Dataset]:
     """One dataset per trial and mode, keyed ``<trial>_<mode>``."""
     from wingbeat import __version__
 
@@ -105,13 +106,11 @@ def datasets(r: DragParityRun) -> dict[str, xr.Dataset]:
 # ----------------------------------------------------------------------------------------
 # figures
 # ----------------------------------------------------------------------------------------
-def figures(r: DragParityRun) -> dict[str, plt.Figure]:
+def figures(r: DifferentialLockRun) -> dict[str, plt.Figure]:
     """Figures like the paper's Fig. 5 (roll torque), Fig. 6 (wing motion), Fig. 9 (trials)."""
     figs = {"roll_torque": _fig_roll(r), "trial_summary": _fig_trials(r)}
     first = next(iter(r.cycles))
-    figs["wing_motion"] = _fig_motion(
-        r.cycles[first]["parity"], r.resolved.design.trials[first].label
-    )
+    figs["wing_motion"] = _fig_motion(r.cycles[first]["parity"], r.labels[first])
     return figs
 
 
@@ -119,7 +118,7 @@ def _phase(c: FlappingCycle):
     return c.time / c.period
 
 
-def _fig_roll(r: DragParityRun):
+def _fig_roll(r: DifferentialLockRun):
     n = len(r.cycles)
     fig, axes = plt.subplots(n, 1, figsize=(7, 2.4 * n), sharex=True, layout="constrained")
     axes = np.atleast_1d(axes)
@@ -129,7 +128,7 @@ def _fig_roll(r: DragParityRun):
             ax.plot(_phase(c), c.total_torque_B[:, ROLL] * MN_MM, style, label=mode)
         ax.axhline(0, color="0.6", lw=0.8)
         ax.set_ylabel("roll torque [mN·mm]")
-        ax.set_title(r.resolved.design.trials[trial].label or trial, fontsize=10)
+        ax.set_title(r.labels[trial], fontsize=10)
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right")
     axes[-1].set_xlabel("time [wingbeat periods]")
@@ -153,9 +152,9 @@ def _fig_motion(c: FlappingCycle, label: str):
     return fig
 
 
-def _fig_trials(r: DragParityRun):
+def _fig_trials(r: DifferentialLockRun):
     trials = list(r.cycles)
-    labels = [r.resolved.design.trials[t].label or t for t in trials]
+    labels = [r.labels[t] for t in trials]
     x = np.arange(len(trials))
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.6), layout="constrained")
     w = 0.38
