@@ -1,5 +1,6 @@
 """Actuators: brushed DC motor and piezoelectric bending actuators."""
 
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.actuators.dc_motor import DCMotor
 from wingbeat.actuators.piezo import (
     BendingActuator,

@@ -36,20 +36,24 @@ def _fail(exc: Exception) -> typer.Exit:
 
 
 def _resolve_target(target: str | None):
-    """Return (resolved design, case or None, output name)."""
+    """Return (resolved design, case or None, output name). The file is read before the
+    design layer (and JAX) is imported, so a missing file or bad TOML fails at once."""
     from wingbeat.cases import CASES, DEFAULT_CASE
-    from wingbeat.design.load import load_design
+    from wingbeat.toml_file import read_toml
 
     name = target or DEFAULT_CASE
-    if name in CASES:
-        case = CASES[name]
-        return load_design(case.design_path), case, case.name
-    path = Path(name)
-    if not path.suffix and not path.exists():
+    case = CASES.get(name)
+    path = case.design_path if case is not None else Path(name)
+    if case is None and not path.suffix and not path.exists():
         raise DesignFileError(
             f"{name}: not a bundled case ({', '.join(CASES)}) and no such design file"
         )
-    resolved = load_design(path)
+    data = read_toml(path)
+    from wingbeat.design.load import validate
+
+    resolved = validate(data, source=str(path))
+    if case is not None:
+        return resolved, case, case.name
     return resolved, None, resolved.design.meta.name or path.stem
 
 
@@ -94,6 +98,7 @@ def run_cmd(
         resolved, case, name = _resolve_target(target)
     except WingbeatError as exc:
         raise _fail(exc) from None
+    _enable_compilation_cache()
 
     from wingbeat.reports import report_module
     from wingbeat.reports.io import write_outputs
@@ -136,6 +141,7 @@ def calibrate_cmd(
     ] = None,
 ) -> None:
     """Rerun a case's calibration of the values its paper leaves out (by design-file keys)."""
+    _enable_compilation_cache()
     from wingbeat.cases import CASES
 
     if case not in CASES:
@@ -211,8 +217,9 @@ def sweep_cmd(
     ] = False,
 ) -> None:
     """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
-    from wingbeat.design.load import read_toml
+    _enable_compilation_cache()
     from wingbeat.studies.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
+    from wingbeat.toml_file import read_toml
 
     try:
         from wingbeat.cases import CASES
@@ -316,7 +323,9 @@ def _print_summary(summary: dict, rows, out_dir: Path, n_files: int) -> None:
 
 
 def _enable_compilation_cache() -> None:
-    """Turn on JAX's persistent compilation cache for command-line runs.
+    """Turn on JAX's persistent compilation cache for the commands that simulate (``run``,
+    ``calibrate``, ``sweep``); ``--help``, ``cases``, ``check`` and ``plot`` do not import
+    JAX for it.
 
     Compiled solvers are stored in ``$WINGBEAT_CACHE_DIR`` (default
     ``~/.cache/wingbeat/jax``; set it to an empty string to disable), so a second run of
@@ -333,7 +342,6 @@ def _enable_compilation_cache() -> None:
 
 def main() -> None:
     """Console-script entry point."""
-    _enable_compilation_cache()
     app()
 
 

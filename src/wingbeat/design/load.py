@@ -12,7 +12,6 @@ raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 import typing
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,7 +26,8 @@ from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
 from wingbeat.design.kind import is_vehicle, kind_of
 from wingbeat.design.values import apply_overrides
 from wingbeat.design.vehicle import ResolvedVehicle
-from wingbeat.errors import AssemblyError, DesignError, DesignFileError
+from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.toml_file import read_toml
 
 
 @dataclass(frozen=True)
@@ -44,20 +44,6 @@ KINDS: dict[str, DesignKind] = {
 }
 """The one place a design kind is registered (with its studies in :data:`wingbeat.studies.STUDIES`
 and its reports in :data:`wingbeat.reports.REPORTS`)."""
-
-
-def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; missing files and syntax errors raise DesignFileError."""
-    p = Path(path)
-    if not p.is_file():
-        raise DesignFileError(f"{p}: design file not found")
-    try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignFileError(f"{p}: not valid TOML ({exc})") from None
-    except OSError as exc:
-        raise DesignFileError(f"{p}: cannot read ({exc.strerror})") from None
 
 
 def validate(

@@ -1,5 +1,6 @@
 """Structural checks: material table, wing root bending strength and flexure hinges."""
 
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.structures.flexure import (
     Flexure,
     flexure_yield_radius,

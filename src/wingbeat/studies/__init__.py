@@ -15,6 +15,7 @@ from __future__ import annotations
 from importlib import import_module
 from types import ModuleType
 
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.errors import DesignError
 
 STUDIES: dict[str, str] = {
