@@ -6,7 +6,8 @@ Each benchmark times wingbeat against a plain scipy ``solve_ivp`` (RK45) + numpy
 baseline of the same equations at the same tolerance, in the same run, and prints the
 ratio. Compilation is timed separately (``compile_s``). Implemented so far:
 
-- ``hybrid_sweep``: the hybrid-actuator case's 1-DOF correlated-rotation model, a
+- ``hybrid_sweep``: the hybrid-actuator case's system (one coordinate δ1, correlated
+  wings; the general ``FlappingSystem`` built from its component tables), a
   21 × 31 frequency × δ2 grid (20–40 Hz × ±75 µm) to periodic steady state.
   wingbeat: :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (transient
   + Newton shooting + Floquet multipliers, ``vmap``-batched). Baseline: integrate each
@@ -47,15 +48,17 @@ def _hybrid_baseline(resolved, f, d2, rtol, max_periods=400):
     d = resolved.design
     t = d.transmission
     L1, L2, L3, L4 = t.L1, t.L2, t.L3, t.L4
-    from wingbeat.design.hybrid_actuator import stroke_inertia
-
-    inertia = stroke_inertia(d)
+    # the wing's stroke inertia and Φ_ref as the design's system has them (correlated
+    # wings: inertia_W = diag(0, I, I); the correlation's reference amplitude)
+    wing = resolved.system.wings[0]
+    inertia = float(wing.inertia_W[1, 1])
     k = d.actuator.stiffness
     F0 = d.actuator.force_amplitude
-    rho = d.aero.air_density
-    cr3 = d.wing.chord * d.wing.span**4 / 4
-    ref = resolved.reference_amplitude
-    mid, end = d.rotation.mid_stroke_angle_of_attack, d.rotation.end_stroke_angle_of_attack
+    rho = d.aerodynamics.air_density
+    cr3 = d.wings.chord * d.wings.span**4 / 4
+    ref = float(wing.aero.correlation.reference_amplitude)
+    rot = d.wings.rotation
+    mid, end = rot.mid_stroke_angle_of_attack, rot.end_stroke_angle_of_attack
 
     def phi(d1):
         out = []
@@ -101,15 +104,15 @@ def bench_hybrid_sweep(quick: bool) -> dict:
 
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.cases import CASES
-    from wingbeat.design.hybrid_actuator import build_correlated_system
     from wingbeat.design.load import load_design
+    from wingbeat.studies.control_sweep import system_at
 
     resolved = load_design(CASES["hybrid-actuator"].design_path)
     rtol = resolved.design.solver.rtol
     freqs = np.linspace(20, 40, 21)
     d2s = np.linspace(-75e-6, 75e-6, 31)
     points = [(f, d2) for f in freqs for d2 in d2s]
-    models = [build_correlated_system(resolved, f, d2) for f, d2 in points]
+    models = [system_at(resolved.design, f, d2) for f, d2 in points]
     kw = dict(transient_periods=resolved.design.solver.transient_periods, n_samples=201,
               rtol=rtol, atol=rtol * 1e-6)  # fmt: skip
     t0 = time.perf_counter()
@@ -160,12 +163,12 @@ def _hybrid_half(idx, kw):
 
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.cases import CASES
-    from wingbeat.design.hybrid_actuator import build_correlated_system
     from wingbeat.design.load import load_design
+    from wingbeat.studies.control_sweep import system_at
 
     resolved = load_design(CASES["hybrid-actuator"].design_path)
     points = [(f, d2) for f in np.linspace(20, 40, 21) for d2 in np.linspace(-75e-6, 75e-6, 31)]
-    models = [build_correlated_system(resolved, *points[i]) for i in idx]
+    models = [system_at(resolved.design, *points[i]) for i in idx]
     t0 = time.perf_counter()
     sols = periodic_steady_state_batch(models, jnp.zeros(2), **kw)
     return time.perf_counter() - t0, [s.success for s in sols]

@@ -172,7 +172,7 @@ def test_check_accepts_the_bundled_case(tmp_path):
     proc = _run(["check", "apparatus"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert (
-        "valid vehicle design 'apparatus' (dc-motor, gear ratio 18 → crank-slider → "
+        "valid design 'apparatus' (dc-motor, gear ratio 18 → crank-slider → "
         "rectangular-plate (fixed rotation, stroke-torque); autonomous at 24 V; 1 coordinate)"
     ) in proc.stdout
 
@@ -188,7 +188,7 @@ def test_check_accepts_drag_parity(tmp_path):
     proc = _run(["check", "drag-parity"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert (
-        "valid vehicle design 'drag-parity' (linear-piezo → balance-bar-differential → "
+        "valid design 'drag-parity' (linear-piezo → balance-bar-differential → "
         "left-right (passive rotation, passive-rotation); forced at 110 Hz; 4 coordinates; "
         "3 variants)"
     ) in proc.stdout
@@ -209,7 +209,7 @@ def _edit_hy(key: str, value: str) -> str:
 BAD_HYBRID = {
     "hy_unknown_key": (
         _edit_hy("chord", '"4 mm"').replace('chord = "4 mm"', 'chrd = "4 mm"', 1),
-        r"^wingbeat: error: wing\.chrd: unknown key .*allowed keys: .*chord",
+        r"^wingbeat: error: wings\.chrd: unknown key .*allowed keys: .*chord",
     ),
     "hy_wrong_unit": (
         _edit_hy("L1", '"400 mN"'),
@@ -217,20 +217,38 @@ BAD_HYBRID = {
     ),
     "hy_negative_mass": (
         _edit_hy("mass", '"-0.6 mg"'),
-        r"^wingbeat: error: wing\.mass: must be greater than 0 kg \(got '-0\.6 mg'",
+        r"^wingbeat: error: wings\.mass: must be greater than 0 kg \(got '-0\.6 mg'",
     ),
     "hy_delta2_equal": (  # the boundary of delta2_max <= delta2_min
         _edit_hy("delta2_max", '"-75 um"'),
-        r"^wingbeat: error: kinematics: delta2_max must be greater than delta2_min",
+        r"^wingbeat: error: studies\.four_bar_kinematics: delta2_max must be greater than "
+        r"delta2_min",
     ),
     "hy_cannot_assemble": (
         _edit_hy("delta1_amplitude", '"600 um"'),
-        r"^wingbeat: error: transmission: the hybrid four-bar .*cannot assemble at "
-        r"delta1 = -600 um",
+        r"^wingbeat: error: studies\.four_bar_kinematics: the hybrid four-bar .*cannot "
+        r"assemble at delta1 = -600 um",
     ),
     "hy_marker_beyond_span": (
         _edit_hy("marker_radii", '["7 mm", "16 mm"]'),
-        r"^wingbeat: error: wing: marker radius 16 mm lies beyond the span",
+        r"^wingbeat: error: wings: marker radius 16 mm lies off the span",
+    ),
+    "hy_control_sweep_cannot_assemble": (
+        HYBRID.replace('delta2 = ["-75 um", "-50 um"', 'delta2 = ["-75 um", "400 um"', 1),
+        r"^wingbeat: error: studies\.control_sweep\.delta2: the hybrid four-bar .*cannot "
+        r"assemble",
+    ),
+    "hy_comparison_aero_misfit": (
+        _edit_hy("rotational_damping", "5.0")
+        .replace('type = "passive-rotation"', 'type = "stroke-plane"')
+        .replace("rotational_damping = 5.0\n", "", 1),
+        r"^wingbeat: error: studies\.passive_comparison\.aerodynamics\.type: prescribes the "
+        r"angle of attack; passively rotating wings",
+    ),
+    "hy_per_paper_kind": (
+        _edit_hy("name", '"hybrid-actuator"\nkind = "hybrid-actuator"'),
+        r"^wingbeat: error: meta\.kind: designs have no kind: they are sets of component "
+        r"tables \(got 'hybrid-actuator'",
     ),
     "hy_nan": (
         _edit_hy("stiffness", '"nan N/m"'),
@@ -270,6 +288,7 @@ def test_check_accepts_hybrid_actuator(tmp_path):
     proc = _run(["check", "hybrid-actuator"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     # 1/L3 = 1/(300 um) = 3333 rad/m: the neutral ratio (tests/unit/test_hybrid_transmission)
-    assert "valid hybrid-actuator design 'hybrid-actuator' (transmission ratio 3333 rad/m" in (
-        proc.stdout
-    )
+    assert (
+        "valid design 'hybrid-actuator' (linear-piezo → hybrid-four-bar → rectangular-plate "
+        "(correlated rotation, stroke-plane); forced at 30 Hz; 1 coordinate)"
+    ) in proc.stdout

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-VARY = ["--vary", "drive.frequency=25 Hz:35 Hz:2", "--vary", "drive.delta2=-75 um:75 um:2"]
+VARY = ["--vary", "drive.frequency=25 Hz:35 Hz:2", "--vary", "transmission.delta2=-75 um:75 um:2"]
 WINGBEAT = [sys.executable, "-m", "wingbeat.cli.main"]
 
 
@@ -110,7 +110,7 @@ def test_scheduler_sweep_equals_in_process(scheduler, tmp_path):
         (["--vary", "drive.frequency=20 mm:40 mm:3"], "drive.frequency"),
         (["--vary", "drive.frequency=20 Hz:40 Hz"], "--vary"),
         (["--vary", "drive.frequency=20 Hz:40 Hz:3", "--metric", "lift"], "--metric"),
-        (["--sample", "wing.mass=normal(0.6 mg, 0.1 mg)"], "--samples"),
+        (["--sample", "wings.mass=normal(0.6 mg, 0.1 mg)"], "--samples"),
         (["--vary", "drive.frequency=20 Hz:40 Hz:3", "--workers", "0"], "--workers"),
     ],
 )

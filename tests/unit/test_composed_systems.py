@@ -4,10 +4,11 @@
   torque is the apparatus model: its vector field must equal :class:`CrankDrive`'s (a
   separately written 1-DOF Lagrangian with the motor and aero terms by hand) at random
   states, and so must the motor outputs.
-- Wings with slender-rod inertia (``I = diag(0, I, I)``: ``T = ½ I φ̇²`` whatever ψ)
-  and the stroke-plane aerodynamics at the correlated angle of attack, on the hybrid
-  four-bar, are the paper's 1-DOF model: the vector field and the airframe loads must
-  equal :class:`CorrelatedFlappingSystem`'s.
+- The hybrid-actuator case (correlated wings: slender-rod inertia ``diag(0, I, I)`` and
+  the stroke-plane aerodynamics at the correlated angle of attack, on the hybrid
+  four-bar) is the paper's 1-DOF model: the vector field and the airframe loads must
+  equal :class:`CorrelatedFlappingSystem`'s; its passive comparison equals a
+  hand-assembled passive system.
 - A composition no paper has (the DC motor + crank-slider driving passively rotating
   wings): the power balance ``Σ F_k ẋ_k + P_aero = d(T + V)/dt`` at random states,
   energy conservation along a simulation with the supply and aerodynamics off, and the
@@ -26,15 +27,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.actuators.dc_motor import GearedMotor
 from wingbeat.aero.coefficients import whitney_wood2010
-from wingbeat.aero.correlated import CorrelatedStrokeAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, PassiveAeroIntegrals
 from wingbeat.analysis.periodic import simulate
 from wingbeat.cases import CASES
-from wingbeat.design.hybrid_actuator import build_correlated_system
-from wingbeat.design.load import load_design
+from wingbeat.design.load import load_design, validate
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import (
     ConstantVoltage,
@@ -90,44 +89,6 @@ def test_crank_drive_equations_from_components(crank_pair):
     np.testing.assert_allclose(fs.initial_state(), [0.0, speed])
     np.testing.assert_allclose(fs.period_guess(), 2 * np.pi / speed)
     assert fs.state_names == ("theta", "theta_dot")
-
-
-def test_correlated_model_from_components():
-    resolved = load_design(CASES["hybrid-actuator"].design_path)
-    cs = build_correlated_system(resolved, 30.0, 50e-6)
-    inertia = np.asarray(cs.stroke_inertia)
-    wings = tuple(
-        Wing(
-            inertia_W=jnp.diag(jnp.array([0.0, inertia[i], inertia[i]])),
-            mass=0.0,
-            center_W=jnp.zeros(3),
-            hinge_stiffness=0.0,
-            aero=CorrelatedStrokeAero(cs.aero[i], cs.correlations[i]),
-        )
-        for i in range(2)
-    )
-    fs = FlappingSystem(
-        kinematics=HybridKinematics(cs.kinematics.transmission, cs.kinematics.delta2),
-        wings=wings,
-        flexure_stiffness=jnp.zeros(0),
-        actuators=(cs.actuator,),
-        drives=(cs.drive,),
-    )
-    for x, v, t in zip(
-        RNG.uniform(-3e-4, 3e-4, 10),
-        RNG.uniform(-0.5, 0.5, 10),
-        RNG.uniform(0, 0.03, 10),
-        strict=True,
-    ):
-        y = jnp.array([x, v])
-        np.testing.assert_allclose(
-            fs.vector_field(t, y), cs.vector_field(t, y), rtol=1e-11, atol=1e-6
-        )
-        a, b = fs.body_loads(t, y), cs.body_loads(t, y)
-        for key in ("aero_force_B", "aero_torque_B", "torque_B"):
-            scale = float(np.max(np.abs(b[key]))) + 1e-30
-            np.testing.assert_allclose(a[key], b[key], rtol=0, atol=1e-11 * scale)
-    assert not fs.autonomous and fs.period == pytest.approx(1 / 30.0)
 
 
 def _passive_wing(plan, aero=True):
@@ -249,66 +210,101 @@ def test_builder_crank_form_equals_its_general_system():
     assert r.gear_ratio == 18.0 and fs.actuators[0].gear_ratio == 18.0
 
 
-HYBRID_AS_COMPONENTS = """
-[actuator]
-type = "linear-piezo"
-stiffness = "100 N/m"
-force_amplitude = "17.1718 mN"
-at_voltage_amplitude = "100 V"
+def _hybrid_case(delta2_um: float):
+    from wingbeat.design.values import apply_overrides
+    from wingbeat.toml_file import read_toml
 
-[drive]
-type = "sinusoid"
-amplitude = "100 V"
-frequency = "30 Hz"
-
-[transmission]
-type = "hybrid-four-bar"
-L1 = "400 um"
-L2 = "300 um"
-L3 = "300 um"
-L4 = "450 um"
-delta2 = "50 um"
-
-[wings]
-type = "rectangular-plate"
-span = "15 mm"
-chord = "4 mm"
-mass = "0.6 mg"
-marker_mass = "0.1912 mg"
-marker_radii = ["7 mm", "13 mm"]
-{rotation}
-
-[aerodynamics]
-{aero}
-"""
-CORRELATED = '[wings.rotation]\ntype = "correlated"\nreference_amplitude = "kinematic"'
-PASSIVE = '[wings.rotation]\ntype = "passive"\nhinge_stiffness = "0.5 uN*m/rad"'
+    data = read_toml(CASES["hybrid-actuator"].design_path)
+    return validate(apply_overrides(data, {"transmission.delta2": f"{delta2_um} um"}), "case")
 
 
-@pytest.mark.parametrize("rotation", ["correlated", "passive"])
-def test_hybrid_case_models_from_component_tables(rotation):
-    """The hybrid-actuator case's two models (the paper's correlated 1-DOF model and the
-    passive-rotation comparison), written as component tables — markers on the wing,
-    the correlation's "kinematic" reference amplitude — give the same equations as the
-    case's own builders, at random states."""
-    import tomllib
+def _paper_model(d, delta2):
+    """The paper's 1-DOF model written by hand from the case's numbers (the deleted
+    per-paper builder): slender-rod wings of stroke inertia I_wing + m Σ r², the
+    stroke-plane aerodynamics at the correlated α, the bimorph on δ1."""
+    from wingbeat.actuators.piezo import LinearPiezoActuator
+    from wingbeat.aero.correlated import RotationCorrelation, StrokePlaneAero
+    from wingbeat.dynamics.flapping import SinusoidalVoltage
+    from wingbeat.dynamics.hybrid import CorrelatedFlappingSystem
+    from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
 
-    from wingbeat.design.hybrid_actuator import build_passive_system
-    from wingbeat.design.load import validate
+    t, w, rot = d.transmission, d.wings, d.wings.rotation
+    tr = HybridTransmission(t.L1, t.L2, t.L3, t.L4)
+    plan = Rectangular(span=w.span, chord=w.chord)
+    inertia = float(plan.mass_properties(mass=w.mass).inertia_W[1, 1])
+    inertia += w.marker_mass * sum(r**2 for r in w.marker_radii)
+    ref = 0.5 * float(tr.stroke_totals(t.delta1_range, 0.0)[0])  # "kinematic"
+    corr = RotationCorrelation(ref, rot.mid_stroke_angle_of_attack, rot.end_stroke_angle_of_attack)
+    aero = StrokePlaneAero.from_planform(plan, whitney_wood2010(), 1.225)
+    a = d.actuator
+    return CorrelatedFlappingSystem(
+        kinematics=HybridKinematics(tr, delta2),
+        stroke_inertia=jnp.full(2, inertia),
+        aero=(aero, aero),
+        correlations=(corr, corr),
+        actuator=LinearPiezoActuator.from_force_amplitude(a.stiffness, a.force_amplitude,
+                                                          a.at_voltage_amplitude),
+        drive=SinusoidalVoltage(d.drive.amplitude, d.drive.frequency),
+    )  # fmt: skip
 
-    text = HYBRID_AS_COMPONENTS.format(
-        rotation=CORRELATED if rotation == "correlated" else PASSIVE,
-        aero='type = "stroke-plane"' if rotation == "correlated" else 'type = "passive-rotation"',
-    )
-    composed = validate(tomllib.loads(text), "components").system
-    case = load_design(CASES["hybrid-actuator"].design_path)
-    build = build_correlated_system if rotation == "correlated" else build_passive_system
-    ref = build(case, 30.0, 50e-6)
+
+def _passive_model(d, delta2, hinge_stiffness):
+    """The passive-rotation comparison written by hand: q = (δ1, ψ_L, ψ_R), the plate's
+    tensor plus the markers on the hinge line, Whitney–Wood passive aerodynamics."""
+    from wingbeat.actuators.piezo import LinearPiezoActuator
+    from wingbeat.dynamics.flapping import SinusoidalVoltage
+    from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
+
+    t, w, a = d.transmission, d.wings, d.actuator
+    plan = Rectangular(span=w.span, chord=w.chord)
+    props = plan.mass_properties(mass=w.mass)
+    m, radii = w.marker_mass, w.marker_radii
+    extra = m * sum(r**2 for r in radii)
+    total = w.mass + m * len(radii)
+    center = (w.mass * np.asarray(props.center_W) + m * np.array([sum(radii), 0.0, 0.0])) / total
+    aero = LumpedPassiveAero(PassiveAeroIntegrals.from_planform(plan), whitney_wood2010(),
+                             LinearCenterOfPressure(), 5.0, 1.225)  # fmt: skip
+    wing = Wing(inertia_W=jnp.asarray(np.asarray(props.inertia_W) + np.diag([0, extra, extra])),
+                mass=float(total), center_W=jnp.asarray(center), hinge_stiffness=hinge_stiffness,
+                aero=aero)  # fmt: skip
+    tr = HybridTransmission(t.L1, t.L2, t.L3, t.L4)
+    return FlappingSystem(
+        kinematics=HybridKinematics(tr, delta2, passive_rotation=True),
+        wings=(wing, wing),
+        flexure_stiffness=jnp.zeros(0),
+        actuators=(LinearPiezoActuator.from_force_amplitude(a.stiffness, a.force_amplitude,
+                                                            a.at_voltage_amplitude),),
+        drives=(SinusoidalVoltage(d.drive.amplitude, d.drive.frequency),),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("model", ["correlated", "passive"])
+def test_hybrid_case_models_equal_hand_written_ones(model):
+    """The hybrid-actuator case's design (correlated wings, stroke-plane aerodynamics) and
+    its passive comparison, built from component tables by the general builder, give the
+    same equations and airframe loads as the paper's models written by hand: the 1-DOF
+    :class:`CorrelatedFlappingSystem` and a hand-assembled passive system."""
+    from wingbeat.design.vehicle import build_system, passive_comparison_design
+
+    case = _hybrid_case(50.0)
+    d = case.design
+    if model == "correlated":
+        composed, ref = case.system, _paper_model(d, 50e-6)
+    else:
+        pc = d.studies.passive_comparison
+        composed = build_system(passive_comparison_design(d))
+        ref = _passive_model(d, 50e-6, pc.rotation.hinge_stiffness)
+    assert isinstance(composed, FlappingSystem)
     n = len(ref.kinematics.coordinate_names)
     assert composed.coordinate_names == tuple(ref.kinematics.coordinate_names)
+    assert not composed.autonomous and composed.period == pytest.approx(1 / 30.0)
     for _ in range(6):
         q = np.concatenate([RNG.uniform(-2.5e-4, 2.5e-4, 1), RNG.uniform(-0.8, 0.8, n - 1)])
         qd = np.concatenate([RNG.uniform(-0.5, 0.5, 1), RNG.uniform(-400, 400, n - 1)])
         y, t = jnp.asarray(np.concatenate([q, qd])), float(RNG.uniform(0, 1 / 30))
         a, b = np.asarray(composed.vector_field(t, y)), np.asarray(ref.vector_field(t, y))
         np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10 * np.max(np.abs(b)))
+        la, lb = composed.body_loads(t, y), ref.body_loads(t, y)
+        for key in ("aero_force_B", "aero_torque_B", "torque_B"):
+            scale = float(np.max(np.abs(lb[key]))) + 1e-30
+            np.testing.assert_allclose(la[key], lb[key], rtol=0, atol=1e-10 * scale)

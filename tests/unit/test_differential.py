@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.errors import AssemblyError
 from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
 

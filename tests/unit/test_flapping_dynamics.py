@@ -35,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.passive import LumpedPassiveAero, PassiveAeroIntegrals
 from wingbeat.aero.quasi_steady import RHO_AIR

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.aero.coefficients import whitney_wood2010
 from wingbeat.aero.correlated import RotationCorrelation, StrokePlaneAero

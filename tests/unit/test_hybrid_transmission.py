@@ -26,7 +26,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.errors import AssemblyError, DesignError
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission, dyad_joint, finio_eq1
 

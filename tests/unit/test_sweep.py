@@ -16,8 +16,8 @@ import xarray as xr
 
 from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state
 from wingbeat.cases import CASES
-from wingbeat.design.hybrid_actuator import build_correlated_system
 from wingbeat.design.load import validate
+from wingbeat.design.values import apply_overrides
 from wingbeat.errors import DesignError
 from wingbeat.studies.sweep import SweepSpec, apply_values, parse_grid, parse_sample, run_sweep
 
@@ -29,7 +29,7 @@ def _spec(*vary, **kw):
     return SweepSpec(axes=tuple(parse_grid(v) for v in vary), chunk=CHUNK, **kw)
 
 
-GRID = _spec("drive.frequency=25 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2")
+GRID = _spec("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
 
 
 @pytest.fixture(scope="module")
@@ -63,12 +63,12 @@ def test_parse_grid_rejects(text, problem):
 
 
 def test_parse_sample():
-    s = parse_sample("wing.mass=normal(0.6 mg, 30 ug)")
+    s = parse_sample("wings.mass=normal(0.6 mg, 30 ug)")
     assert (s.dist, s.unit) == ("normal", "mg") and s.b == pytest.approx(0.03)
     with pytest.raises(DesignError, match="HIGH > LOW"):
-        parse_sample("wing.mass=uniform(0.6 mg, 0.5 mg)")
+        parse_sample("wings.mass=uniform(0.6 mg, 0.5 mg)")
     with pytest.raises(DesignError, match="normal"):
-        parse_sample("wing.mass=gauss(0.6 mg, 1 mg)")
+        parse_sample("wings.mass=gauss(0.6 mg, 1 mg)")
 
 
 def test_spec_needs_exactly_one_kind_of_variation():
@@ -79,29 +79,30 @@ def test_spec_needs_exactly_one_kind_of_variation():
 
 
 def test_apply_values_writes_units_and_replaces_lists():
-    data = apply_values(DESIGN, ("drive.frequency", "drive.delta2"), (31.0, 50.0), ("Hz", "um"))
+    keys = ("drive.frequency", "studies.control_sweep.delta2")
+    data = apply_values(DESIGN, keys, (31.0, 50.0), ("Hz", "um"))
     assert data["drive"]["frequency"] == "31.0 Hz"
-    assert data["drive"]["delta2"] == ["50.0 um"]
+    assert data["studies"]["control_sweep"]["delta2"] == ["50.0 um"]
     assert DESIGN["drive"]["frequency"] == "30 Hz"  # the input is not modified
     r = validate(data)
     assert r.design.drive.frequency == pytest.approx(31.0)
-    assert r.design.drive.delta2 == [pytest.approx(50e-6)]
+    assert r.design.studies.control_sweep.delta2 == [pytest.approx(50e-6)]
 
 
 # -- results -----------------------------------------------------------------------------
 def test_grid_points_equal_single_solves(grid_result):
     ds, out = grid_result
-    assert ds.sizes == {"drive.frequency": 2, "drive.delta2": 2}
+    assert ds.sizes == {"drive.frequency": 2, "transmission.delta2": 2}
     assert int(ds["success"].sum()) == 4 and ds.attrs["failed_points"] == 0
     np.testing.assert_allclose(ds["drive.frequency"].values, [25.0, 35.0])  # SI: Hz
-    np.testing.assert_allclose(ds["drive.delta2"].values, [-75e-6, 75e-6])  # SI: m
-    resolved = validate(DESIGN)
+    np.testing.assert_allclose(ds["transmission.delta2"].values, [-75e-6, 75e-6])  # SI: m
     for i, f in enumerate((25.0, 35.0)):
-        for j, d2 in enumerate((-75e-6, 75e-6)):
-            m = arrays_as_leaves(build_correlated_system(resolved, f, d2))
+        for j, d2 in enumerate((-75, 75)):
+            over = {"drive.frequency": f"{f} Hz", "transmission.delta2": f"{d2} um"}
+            m = arrays_as_leaves(validate(apply_overrides(DESIGN, over)).system)
             sol = periodic_steady_state(m, jnp.zeros(2), transient_periods=10, rtol=1e-8,
                                         atol=1e-14)  # fmt: skip
-            phi = np.asarray([m.stroke(y[:1]) for y in sol.state])
+            phi = np.asarray([m.kinematics.wing_angles(y[:1])[:, 0] for y in sol.state])
             pp = np.ptp(phi, axis=0)
             # same orbit from an independent path (unbatched, other Newton scale): 1e-6 rad
             assert ds["stroke_pp_left"].values[i, j] == pytest.approx(pp[0], abs=1e-6)
@@ -134,7 +135,7 @@ def test_warm_start_with_a_short_transient_finds_the_same_orbits(grid_result, tm
     # every point starts from the nominal design's orbit and integrates 2 periods
     # instead of 10 from rest (the design's 10 become the Newton fallback)
     ds_full, _ = grid_result
-    spec = _spec("drive.frequency=25 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2",
+    spec = _spec("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2",
                  transient_periods=2, warm_start=True)  # fmt: skip
     ds = run_sweep(DESIGN, spec, tmp_path / "warm.nc")
     assert int(ds["success"].sum()) == 4
@@ -149,14 +150,14 @@ def test_warm_start_with_a_short_transient_finds_the_same_orbits(grid_result, tm
 def test_resume_refuses_a_different_sweep(tmp_path):
     out = tmp_path / "x.nc"
     run_sweep(DESIGN, GRID, out, stop_after=0)
-    other = _spec("drive.frequency=26 Hz:35 Hz:2", "drive.delta2=-75 um:75 um:2")
+    other = _spec("drive.frequency=26 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
     with pytest.raises(DesignError, match="different sweep"):
         run_sweep(DESIGN, other, out)
 
 
 def test_failed_points_get_nan_and_a_reason(tmp_path):
     # 600 µm of δ1 cannot assemble: those points fail with the reason; the others run
-    spec = _spec("kinematics.delta1_amplitude=300 um:600 um:2", "drive.delta2=-75 um:75 um:2")
+    spec = _spec("transmission.delta1_range=300 um:600 um:2", "transmission.delta2=-75 um:75 um:2")
     ds = run_sweep(DESIGN, spec, tmp_path / "f.nc")
     ok = ds["success"].values.astype(bool)
     np.testing.assert_array_equal(ok, [[True, True], [False, False]])
@@ -167,7 +168,7 @@ def test_failed_points_get_nan_and_a_reason(tmp_path):
 
 def test_numerical_failure_is_recorded(tmp_path):
     # a drive force far beyond the linkage's reach: the motion runs into toggle (NaN)
-    spec = _spec("actuator.force_amplitude=17 mN:400 mN:2", "drive.delta2=75 um:75 um:1")
+    spec = _spec("actuator.force_amplitude=17 mN:400 mN:2", "transmission.delta2=75 um:75 um:1")
     ds = run_sweep(DESIGN, spec, tmp_path / "n.nc")
     assert ds["success"].values.tolist() == [[1], [0]]
     assert "failed" in str(ds["reason"].values[1, 0]) or "converge" in str(
@@ -176,12 +177,12 @@ def test_numerical_failure_is_recorded(tmp_path):
 
 
 def test_monte_carlo_is_seeded(tmp_path):
-    spec = SweepSpec(samples=(parse_sample("wing.mass=normal(0.6 mg, 0.05 mg)"),), n_samples=2,
+    spec = SweepSpec(samples=(parse_sample("wings.mass=normal(0.6 mg, 0.05 mg)"),), n_samples=2,
                      seed=7, chunk=CHUNK, metrics=("stroke_pp_left",))  # fmt: skip
     ds = run_sweep(DESIGN, spec, tmp_path / "mc.nc")
     draws = np.random.default_rng(7).normal(0.6, 0.05, 2) * 1e-6  # mg -> kg
-    np.testing.assert_allclose(ds["wing.mass"].values, draws, rtol=1e-12)
-    assert list(ds.data_vars) == ["stroke_pp_left", "success", "reason", "wing.mass"]
+    np.testing.assert_allclose(ds["wings.mass"].values, draws, rtol=1e-12)
+    assert list(ds.data_vars) == ["stroke_pp_left", "success", "reason", "wings.mass"]
     assert int(ds["success"].sum()) == 2
     # the same seed gives the same draws and results; another seed other draws
     again = run_sweep(DESIGN, spec, tmp_path / "mc2.nc")

@@ -21,7 +21,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import wingbeat  # noqa: F401  (64-bit JAX)
+from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.dynamics.wing_kinematics import (
     MIRROR_Y,
     R_BS_RIGHT,

@@ -14,8 +14,8 @@ import numpy as np
 
 from wingbeat.cases.apparatus import Row
 from wingbeat.studies.calibration import CalibratedKey
-from wingbeat.studies.hybrid_actuator import (
-    HybridRun,
+from wingbeat.studies.control_sweep import (
+    ControlSweepRun,
     amplitude_difference,
     delta2_key,
     difference_variation,
@@ -28,7 +28,7 @@ MN_MM = 1e6  # N m -> mN mm
 
 #: The design-file keys :func:`calibrate` solves for, in the order of its ``params``.
 CALIBRATED = (
-    CalibratedKey("wing.marker_mass", "kg", "mg", 4),
+    CalibratedKey("wings.marker_mass", "kg", "mg", 4),
     CalibratedKey("actuator.force_amplitude", "N", "mN", 4),
 )
 
@@ -53,7 +53,7 @@ TARGETS = {"resonance_hz": 30.0, "delta1_amplitude_um": 300.0}
 PEAK_STENCIL = (28.0, 30.0, 32.0)
 
 
-def comparison(run: HybridRun) -> list[Row]:
+def comparison(run: ControlSweepRun) -> list[Row]:
     """Paper-vs-wingbeat rows (misses shown as misses)."""
     d = run.resolved.design
     f0 = d.drive.frequency
@@ -88,7 +88,7 @@ def comparison(run: HybridRun) -> list[Row]:
             "met" if np.nanmax(amp0) < 2 * min(amp0[0], amp0[-1]) else "miss",
             "peak below twice the band edges")
     )  # fmt: skip
-    c_hi, c_lo = run.correlated[khi], run.correlated[klo]
+    c_hi, c_lo = run.cycles[khi], run.cycles[klo]
     dyn_trend = (c_hi.stroke_pp[1] > c_hi.stroke_pp[0]) and (c_lo.stroke_pp[1] < c_lo.stroke_pp[0])
     rows.append(
         Row(f"Dynamic φ_tot L / R at {f0:g} Hz, δ2 = {hi * 1e6:+.0f} µm",
@@ -123,8 +123,8 @@ def comparison(run: HybridRun) -> list[Row]:
             "thousands", f"{acc:+.0f}", "deg/s²", "met" if 1e3 <= abs(acc) < 1e5 else "miss",
             "band 10³–10⁵; note 1 mN·mm / 1.1 g·mm² would be 52,000 deg/s²")
     )  # fmt: skip
-    if run.passive:
-        p_hi = run.passive[khi]
+    if run.compared:
+        p_hi = run.compared[khi]
         rows.append(
             Row(f"Passive rotation (not in paper): φ_tot L / R, yaw torque at δ2 = {hi * 1e6:+.0f} µm",
                 "—", f"{np.degrees(p_hi.stroke_pp[0]):.1f} / {np.degrees(p_hi.stroke_pp[1]):.1f}, "
@@ -150,24 +150,27 @@ def calibrate(resolved=None, params0=None, verbose=True):
 
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.cases import CASES
-    from wingbeat.design.hybrid_actuator import build_correlated_system, stroke_inertia
     from wingbeat.design.load import load_design
     from wingbeat.studies.calibration import calibrate_multi
+    from wingbeat.studies.control_sweep import system_at
     from wingbeat.studies.flapping_cycle import cycle_metrics
 
     if resolved is None:
         resolved = load_design(CASES["hybrid-actuator"].design_path)
     d = resolved.design
-    bare = stroke_inertia(d, marker_mass=0.0)
-    r2 = float(sum(r**2 for r in d.wing.marker_radii))
+    bare = d.wings.model_copy(update={"marker_mass": 0.0}).build(None).inertia_W[1, 1]
+    r2 = float(sum(r**2 for r in d.wings.marker_radii))
     volts = d.actuator.at_voltage_amplitude
-    bases = [arrays_as_leaves(build_correlated_system(resolved, f, 0.0)) for f in PEAK_STENCIL]
+    bases = [arrays_as_leaves(system_at(d, f, 0.0)) for f in PEAK_STENCIL]
 
     def build(p):
-        inertia = jnp.full(2, bare + p[0] * r2)
+        # correlated wings carry inertia about the stroke axis only: diag(0, I, I)
+        i = float(bare) + p[0] * r2
+        inertia = jnp.zeros((3, 3)).at[1, 1].set(i).at[2, 2].set(i)
         return tuple(
-            eqx.tree_at(lambda s: (s.stroke_inertia, s.actuator.force_per_volt), b,
-                        (inertia, p[1] / volts))
+            eqx.tree_at(lambda s: (s.wings[0].inertia_W, s.wings[1].inertia_W,
+                                   s.actuators[0].force_per_volt), b,
+                        (inertia, inertia, p[1] / volts))
             for b in bases
         )  # fmt: skip
 
@@ -184,9 +187,9 @@ def calibrate(resolved=None, params0=None, verbose=True):
         return jnp.array([peak, d1])
 
     if params0 is None:
-        params0 = [max(d.wing.marker_mass, 1e-8), d.actuator.force_amplitude]
+        params0 = [max(d.wings.marker_mass, 1e-8), d.actuator.force_amplitude]
     w = 2 * np.pi * PEAK_STENCIL[1]
-    a = d.kinematics.delta1_amplitude
+    a = d.studies.four_bar_kinematics.delta1_amplitude
     result = calibrate_multi(
         build, params0, [TARGETS["resonance_hz"], TARGETS["delta1_amplitude_um"] * 1e-6],
         metrics, jnp.zeros(2), [1.0 / f for f in PEAK_STENCIL],

@@ -77,7 +77,7 @@ def check_cmd(
         resolved, _, name = _resolve_target(file)
     except WingbeatError as exc:
         raise _fail(exc) from None
-    print(f"{resolved.source}: valid {resolved.kind} design '{name}' ({resolved.describe()})")
+    print(f"{resolved.source}: valid design '{name}' ({resolved.describe()})")
 
 
 @app.command("run")
@@ -100,12 +100,10 @@ def run_cmd(
         raise _fail(exc) from None
     _enable_compilation_cache()
 
-    from wingbeat.reports import report_module
+    from wingbeat.reports import vehicle as report
     from wingbeat.reports.io import write_outputs
-    from wingbeat.studies import study_module
+    from wingbeat.studies import vehicle as study
 
-    kind = resolved.kind
-    study, report = study_module(kind), report_module(kind)
     out_dir = out if out is not None else Path("wingbeat-out") / name
     with _err.status("running…") as status:
         run = study.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))

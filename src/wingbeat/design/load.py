@@ -1,9 +1,8 @@
 """Read, validate and resolve design files.
 
-``load_design(path)`` → a resolved design: the validated tables in SI plus what is
-built from them (:class:`~wingbeat.design.vehicle.ResolvedVehicle` for a composable
-design, with its ``system`` and its resolved ``[variants.*]``; the per-paper kind
-``hybrid-actuator`` has its own). Every problem
+``load_design(path)`` → a :class:`~wingbeat.design.vehicle.ResolvedVehicle`: the
+validated component tables in SI, the ``system`` built from them and the resolved
+``[variants.*]``. Every problem
 raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 :class:`~wingbeat.errors.AssemblyError` (geometry that cannot assemble) or
 :class:`~wingbeat.errors.DesignFileError` (missing file, TOML syntax).
@@ -13,63 +12,41 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
-from wingbeat.design import hybrid_actuator, vehicle
+from wingbeat.design import vehicle
 from wingbeat.design.components import FAMILIES
-from wingbeat.design.hybrid_actuator import ResolvedHybridActuator
-from wingbeat.design.kind import is_vehicle, kind_of
 from wingbeat.design.values import apply_overrides
 from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.errors import AssemblyError, DesignError
 from wingbeat.toml_file import read_toml
 
 
-@dataclass(frozen=True)
-class DesignKind:
-    """A design kind: its schema (pydantic model) and ``resolve(design, source)``."""
-
-    schema: type[BaseModel]
-    resolve: Callable
-
-
-KINDS: dict[str, DesignKind] = {
-    "hybrid-actuator": DesignKind(hybrid_actuator.HybridActuatorDesign, hybrid_actuator.resolve),
-    "vehicle": DesignKind(vehicle.VehicleDesign, vehicle.resolve),
-}
-"""The one place a design kind is registered (with its studies in :data:`wingbeat.studies.STUDIES`
-and its reports in :data:`wingbeat.reports.REPORTS`)."""
-
-
-def validate(
-    data: dict[str, Any], source: str = "<design>"
-) -> ResolvedHybridActuator | ResolvedVehicle:
-    """Validate a parsed design table and build its derived objects.
+def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
+    """Validate a parsed design table and build its system (and its variants).
 
     Raises
     ------
     DesignError, AssemblyError
     """
-    kind = kind_of(data)
-    per_paper = sorted(set(KINDS) - {"vehicle"})
-    if not is_vehicle(data) and not (isinstance(kind, str) and kind in per_paper):
+    meta = data.get("meta") if isinstance(data, dict) else None
+    if isinstance(meta, dict) and "kind" in meta:
         raise DesignError(
-            "meta.kind", kind, "unknown design kind",
-            f"one of {per_paper}, or no meta.kind for a composable design of component "
-            "tables (docs/design-files.md; crank-drive designs are written that way now)",
+            "meta.kind", meta["kind"], "designs have no kind: they are sets of component tables",
+            "remove meta.kind and write the design as [actuator], [drive], [transmission], "
+            "[wings], [aerodynamics] tables (docs/design-files.md; the bundled cases' files "
+            "are examples)",
         )  # fmt: skip
-    entry = KINDS[kind]
+    schema = vehicle.VehicleDesign
     try:
-        design = entry.schema.model_validate(data)
+        design = schema.model_validate(data)
     except ValidationError as exc:
-        raise _first_error(exc, data, entry.schema) from None
-    resolved = entry.resolve(design, source)
-    if isinstance(resolved, ResolvedVehicle) and design.variants:
+        raise _first_error(exc, data, schema) from None
+    resolved = vehicle.resolve(design, source)
+    if design.variants:
         resolved = dataclasses.replace(resolved, variants=_variants(design, data, source))
     return resolved
 
@@ -93,9 +70,7 @@ def _variants(design, data: dict, source: str) -> tuple:
     return tuple(out)
 
 
-def load_design(
-    path: str | Path, overrides: dict[str, object] | None = None
-) -> ResolvedHybridActuator | ResolvedVehicle:
+def load_design(path: str | Path, overrides: dict[str, object] | None = None) -> ResolvedVehicle:
     """Read and validate a design file (see :func:`validate`).
 
     ``overrides`` sets values at dotted keys before validation, as a user would write

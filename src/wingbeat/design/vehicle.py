@@ -1,7 +1,6 @@
 """Composable vehicle designs: component tables → one :class:`~wingbeat.dynamics.flapping.FlappingSystem`.
 
-A vehicle design file has no ``meta.kind``; it is a set of component tables, each with
-a ``type`` (registries in :mod:`wingbeat.design.components`)::
+A design file is a set of component tables, each with a ``type`` (registries in :mod:`wingbeat.design.components`)::
 
     [meta]          name, description
     [actuator]      type = "dc-motor" | "linear-piezo"
@@ -10,7 +9,8 @@ a ``type`` (registries in :mod:`wingbeat.design.components`)::
     [wings]         type = "rectangular-plate" | "inertia-table", with [wings.rotation]
                     type = "passive" | "fixed" | "correlated"
     [aerodynamics]  type = "stroke-torque" | "passive-rotation" | "stroke-plane"
-    [solver]        transient_periods, samples_per_period, rtol
+    [body]          yaw_inertia (optional: the airframe's inertia for yaw accelerations)
+    [solver]        transient_periods, samples_per_period, rtol, atol
     [studies.*]     trade studies to run with the design (design/components/studies.py)
     [notes]         free text
 
@@ -23,14 +23,12 @@ forced or autonomous follows from the drive. ``docs/examples/`` has two such des
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 from pydantic import Field
 
 from wingbeat.design.components import ACTUATORS, AERODYNAMICS, DRIVES, TRANSMISSIONS, WINGS, one_of
 from wingbeat.design.components.studies import Studies
-from wingbeat.design.fields import PositiveFloat, Strict
-from wingbeat.design.kind import is_vehicle
+from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import FlappingSystem
 from wingbeat.errors import DesignError
@@ -38,10 +36,10 @@ from wingbeat.errors import DesignError
 __all__ = [
     "ResolvedVehicle",
     "Variant",
+    "passive_comparison_design",
     "VehicleDesign",
     "build_system",
     "crank_drive",
-    "is_vehicle",
     "resolve",
 ]
 
@@ -64,6 +62,19 @@ class SolverTable(Strict):
     transient_periods: int = Field(default=20, ge=1, le=2000)
     samples_per_period: int = Field(default=201, ge=21, le=5001)
     rtol: PositiveFloat = 1e-9
+    atol: PositiveFloat | None = None
+
+    @property
+    def absolute_tolerance(self) -> float:
+        """``atol`` [state units, SI], or ``rtol × 1e-3`` if not given."""
+        return self.atol if self.atol is not None else self.rtol * 1e-3
+
+
+class BodyTable(Strict):
+    """``[body]``: the airframe (held fixed in the simulation; its inertia converts the
+    cycle-mean torques of the wings into the angular accelerations they would give)."""
+
+    yaw_inertia: Quantity("moment_of_inertia", gt=0) | None = None
 
 
 class VariantTable(Strict):
@@ -87,6 +98,7 @@ class VehicleDesign(Strict):
     transmission: one_of(TRANSMISSIONS)
     wings: one_of(WINGS)
     aerodynamics: one_of(AERODYNAMICS)
+    body: BodyTable = BodyTable()
     solver: SolverTable = SolverTable()
     studies: Studies = Studies()
     variants: dict[str, VariantTable] = Field(default_factory=dict)
@@ -125,7 +137,6 @@ class ResolvedVehicle:
     system: FlappingSystem | CrankDrive
     source: str
     variants: tuple[Variant, ...] = ()
-    kind: ClassVar[str] = "vehicle"
 
     def trials(self) -> tuple[Variant, ...]:
         """The variants, or the design itself as the one trial ``"design"`` if it has none."""
@@ -269,11 +280,17 @@ def _check_studies(design: VehicleDesign) -> None:
         "differential_lock": (d.transmission.type == "balance-bar-differential"
                               and not getattr(d.transmission, "lock", True),
                               "a balance-bar-differential transmission with lock = false"),
+        "control_sweep": (d.transmission.type == "hybrid-four-bar" and d.drive.type == "sinusoid",
+                          "a hybrid-four-bar transmission (its delta2 is the control) on a "
+                          "sinusoid drive"),
+        "four_bar_kinematics": (st.control_sweep is not None, "[studies.control_sweep] too"),
+        "passive_comparison": (st.control_sweep is not None, "[studies.control_sweep] too"),
     }  # fmt: skip
     for name, (ok, what) in needs.items():
         if getattr(st, name) is not None and not ok:
             raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
                               "remove the table or change the components")  # fmt: skip
+    _check_control_studies(design)
     if d.variants and st.differential_lock is None:
         raise DesignError(
             "variants", sorted(d.variants),
@@ -285,6 +302,46 @@ def _check_studies(design: VehicleDesign) -> None:
             if key.split(".")[0] in ("variants", "meta", "studies"):
                 raise DesignError(f"variants.{name}.set", key, "a variant cannot change this",
                                   "keys of the component and solver tables")  # fmt: skip
+
+
+def _check_control_studies(design: VehicleDesign) -> None:
+    """The four-bar must assemble over every control position and stroke the studies use;
+    the passive comparison's tables must suit the wings."""
+    from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
+
+    st, t = design.studies, design.transmission
+    if st.control_sweep is None:
+        return
+    tr = HybridTransmission(t.L1, t.L2, t.L3, t.L4)
+    d2 = list(st.control_sweep.delta2)
+    r = t.delta1_range
+    tr.check_assembly((-r, r), (min(d2), max(d2)), key="studies.control_sweep.delta2")
+    k = st.four_bar_kinematics
+    if k is not None:
+        a = k.delta1_amplitude
+        lo, hi = min(k.delta2_min, *d2), max(k.delta2_max, *d2)
+        tr.check_assembly((-a, a), (lo, hi), key="studies.four_bar_kinematics")
+    if st.passive_comparison is not None:  # its combination errors, early, at its keys
+        try:
+            build_system(passive_comparison_design(design))
+        except DesignError as err:
+            where = "studies.passive_comparison"
+            for mine, theirs in (("aerodynamics", "aerodynamics"), ("wings.rotation", "rotation")):
+                if err.key == mine or err.key.startswith(mine + "."):
+                    key = f"{where}.{theirs}{err.key[len(mine) :]}"
+                    break
+            else:
+                key = f"{where} (gives {err.key})"
+            raise DesignError(key, err.value, err.problem, err.allowed) from None
+
+
+def passive_comparison_design(design: VehicleDesign) -> VehicleDesign:
+    """The design with ``[studies.passive_comparison]``'s rotation and aerodynamics (and
+    no studies): what the passive comparison solves."""
+    pc = design.studies.passive_comparison
+    wings = design.wings.model_copy(update={"rotation": pc.rotation})
+    return design.model_copy(update={"wings": wings, "aerodynamics": pc.aerodynamics,
+                                     "studies": Studies()})  # fmt: skip
 
 
 def resolve(design: VehicleDesign, source: str) -> ResolvedVehicle:

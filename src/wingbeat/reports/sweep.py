@@ -88,7 +88,7 @@ def plot_sweep(path, metrics=None, out_dir=None) -> list[Path]:
         else:
             plt.close(fig)
             raise DesignFileError(f"{p}: {len(dims)} swept keys; plot draws one or two")
-        title = ds.attrs.get("design_kind", "")
+        title = ds.attrs.get("design_name", "")
         ax.set_title(f"{title}: {name}" + (f" ({failed} failed points blank)" if failed else ""),
                      fontsize=9)  # fmt: skip
         target = out / f"{p.stem}_{name}.png"

@@ -1,8 +1,8 @@
 """Reports of a vehicle run: the JSON-able summary, figures and netCDF datasets.
 
 Everything here reads a :class:`~wingbeat.studies.vehicle.VehicleRun` (or hands a crank
-drive's or a differential-lock study's run to :mod:`.crank_drive` /
-:mod:`.differential_lock`); nothing here calls a solver. Display units: Hz, deg, mN, mW, A, mN·m, rpm, µm — the same as the bundled
+drive's, a differential-lock study's or a control sweep's run to :mod:`.crank_drive`,
+:mod:`.differential_lock` or :mod:`.control_sweep`); nothing here calls a solver. Display units: Hz, deg, mN, mW, A, mN·m, rpm, µm — the same as the bundled
 cases' summaries.
 """
 
@@ -15,7 +15,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.reports import crank_drive, differential_lock  # noqa: E402
+from wingbeat.reports import control_sweep, crank_drive, differential_lock  # noqa: E402
+from wingbeat.studies.control_sweep import ControlSweepRun  # noqa: E402
 from wingbeat.studies.crank_drive import CrankDriveRun  # noqa: E402
 from wingbeat.studies.differential_lock import DifferentialLockRun  # noqa: E402
 from wingbeat.studies.vehicle import VehicleRun  # noqa: E402
@@ -40,12 +41,14 @@ def _f(x, nd=4):
     return round(x, nd) if np.isfinite(x) else None
 
 
-def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict:
+def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun) -> dict:
     """JSON-able summary (keys carry the display unit)."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.summary(r)
     if isinstance(r, DifferentialLockRun):
         return differential_lock.summary(r)
+    if isinstance(r, ControlSweepRun):
+        return control_sweep.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -85,12 +88,16 @@ def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict:
     return out
 
 
-def datasets(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict[str, xr.Dataset]:
+def datasets(
+    r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun,
+) -> dict[str, xr.Dataset]:
     """The steady cycle (wing motion, loads, outputs, power) as one dataset."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.datasets(r)
     if isinstance(r, DifferentialLockRun):
         return differential_lock.datasets(r)
+    if isinstance(r, ControlSweepRun):
+        return control_sweep.datasets(r)
     from wingbeat import __version__
 
     if r.cycle is None:
@@ -107,12 +114,16 @@ def datasets(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict[str, x
     return {"steady_state": ds}
 
 
-def figures(r: VehicleRun | CrankDriveRun | DifferentialLockRun) -> dict[str, plt.Figure]:
+def figures(
+    r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun,
+) -> dict[str, plt.Figure]:
     """The steady cycle: wing angles, actuator outputs and the power balance."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.figures(r)
     if isinstance(r, DifferentialLockRun):
         return differential_lock.figures(r)
+    if isinstance(r, ControlSweepRun):
+        return control_sweep.figures(r)
     if not r.solution.success:
         return {}
     c = r.cycle

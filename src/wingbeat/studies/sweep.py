@@ -42,7 +42,6 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from wingbeat.design.kind import kind_of
 from wingbeat.design.values import apply_values
 from wingbeat.errors import AssemblyError, DesignError, WingbeatError
 from wingbeat.units import convert, split_quantity, to_si
@@ -275,24 +274,14 @@ class PointProtocol:
 
 
 def point_protocol(design: dict) -> PointProtocol:
-    """The :class:`PointProtocol` of a parsed design table: its study module's
-    ``sweep_point(resolved)`` (chosen from the validated nominal design, e.g. the crank
-    solver for a crank drive) or ``SWEEP_POINT``.
-
-    Raises DesignError naming ``meta.kind`` if the kind is unknown or cannot be swept,
-    and the design's own errors if it is invalid.
+    """The :class:`PointProtocol` of a parsed design table:
+    :func:`wingbeat.studies.vehicle.sweep_point` of the validated nominal design (e.g.
+    the crank solver for a crank drive). Raises the design's own errors if it is invalid.
     """
     from wingbeat.design.load import validate
-    from wingbeat.studies import study_module
+    from wingbeat.studies.vehicle import sweep_point
 
-    kind = kind_of(design)
-    module = study_module(kind)
-    if hasattr(module, "sweep_point"):
-        return module.sweep_point(validate(design, "<sweep nominal>"))
-    proto = getattr(module, "SWEEP_POINT", None)
-    if proto is None:
-        raise DesignError("meta.kind", kind, "sweeps are not available for this design kind")
-    return proto
+    return sweep_point(validate(design, "<sweep nominal>"))
 
 
 def _solver_kwargs(proto: PointProtocol, resolved, spec: SweepSpec) -> dict:
@@ -473,9 +462,9 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
 
 
 def swept_design(design: dict) -> dict:
-    """The design a sweep varies: the file's own tables, without its ``[variants.*]``
-    (variants are trials of the design's studies, not points of a sweep)."""
-    return {k: v for k, v in design.items() if k != "variants"}
+    """The design a sweep varies: the file's own tables, without its ``[variants.*]`` and
+    ``[studies.*]`` (trials and studies of the design, not part of a sweep point)."""
+    return {k: v for k, v in design.items() if k not in ("variants", "studies")}
 
 
 def _chunks(spec: SweepSpec) -> list[tuple[int, int]]:
@@ -631,7 +620,7 @@ def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Datase
             )
     versions = {p: md.version(p) for p in ("wingbeat", "jax", "diffrax", "optimistix", "equinox")}
     attrs = {
-        "design_kind": kind_of(design),
+        "design_name": str((design.get("meta") or {}).get("name", "design")),
         "design_source": source,
         "design_toml_json": json.dumps(design, default=str),
         "sweep_spec_json": json.dumps(asdict(spec), default=str),

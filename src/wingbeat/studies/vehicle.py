@@ -80,7 +80,7 @@ class VehicleRun:
 def solve(system, solver) -> PeriodicSolution:
     """The periodic steady state of a vehicle system with the design's ``[solver]`` settings."""
     kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
-              rtol=solver.rtol, atol=solver.rtol * 1e-3)  # fmt: skip
+              rtol=solver.rtol, atol=solver.absolute_tolerance)  # fmt: skip
     if system.autonomous:
         guess = float(system.period_guess())
         if not (np.isfinite(guess) and guess > 0):  # a stalled or reversed motor
@@ -117,7 +117,9 @@ def run(resolved: ResolvedVehicle, progress=None):
     :class:`~wingbeat.studies.crank_drive.CrankDriveRun`; for a design with
     ``[studies.differential_lock]``,
     :func:`wingbeat.studies.differential_lock.run_differential_lock`'s
-    :class:`~wingbeat.studies.differential_lock.DifferentialLockRun`.
+    :class:`~wingbeat.studies.differential_lock.DifferentialLockRun`; for a design with
+    ``[studies.control_sweep]``, :func:`wingbeat.studies.control_sweep.run_control_sweep`'s
+    :class:`~wingbeat.studies.control_sweep.ControlSweepRun`.
 
     Parameters
     ----------
@@ -133,6 +135,10 @@ def run(resolved: ResolvedVehicle, progress=None):
         from wingbeat.studies.differential_lock import run_differential_lock
 
         return run_differential_lock(resolved, progress)
+    if resolved.design.studies.control_sweep is not None:
+        from wingbeat.studies.control_sweep import run_control_sweep
+
+        return run_control_sweep(resolved, progress)
     say = progress or (lambda _msg: None)
     system = arrays_as_leaves(resolved.system)
     say("autonomous periodic orbit" if system.autonomous else "periodic steady state")
@@ -178,6 +184,7 @@ def _sweep_metrics(lag: bool):
             if lag:
                 out[f"rotation_lag_{side}"] = m["rotation_lag"][i]
             out[f"mean_lift_{side}"] = f[i, 2]
+        out["amplitude_difference"] = m["stroke_pp"][1] - m["stroke_pp"][0]
         out.update(
             mean_roll_torque=mean[ROLL], rms_roll_torque=rms[ROLL],
             mean_yaw_torque=mean[YAW], rms_yaw_torque=rms[YAW],
@@ -197,6 +204,7 @@ def _forced_sweep_point(lag: bool):
         if lag:
             units[f"rotation_lag_{side}"] = "rad"
         units[f"mean_lift_{side}"] = "N"
+    units["amplitude_difference"] = "rad"
     units |= {k: "N m" for k in ("mean_roll_torque", "rms_roll_torque", "mean_yaw_torque",
                                  "rms_yaw_torque")}  # fmt: skip
     units |= {"mean_actuator_power": "W", "max_floquet_multiplier": "1"}
@@ -204,7 +212,7 @@ def _forced_sweep_point(lag: bool):
     def solver(resolved):
         s = resolved.design.solver
         return {"transient_periods": s.transient_periods, "n_samples": s.samples_per_period,
-                "rtol": s.rtol, "atol": s.rtol * 1e-3}  # fmt: skip
+                "rtol": s.rtol, "atol": s.absolute_tolerance}  # fmt: skip
 
     return PointProtocol(build=_sweep_model, y_guess=lambda model: model.initial_state(),
                          metrics=_sweep_metrics(lag), units=units, solver=solver)  # fmt: skip
@@ -215,8 +223,8 @@ def sweep_point(resolved: ResolvedVehicle):
     crank-angle orbit solver (flapping frequency, motor torque and speed peaks, Floquet
     multiplier); a forced vehicle (the design itself, not its variants) by its steady
     cycle's stroke, rotation (and, for passively rotating wings, the rotation's lag behind
-    the stroke) and lift per wing, the mean and RMS roll and yaw torques on the airframe
-    and the mean actuator power."""
+    the stroke) and lift per wing, the right-minus-left stroke difference, the mean and
+    RMS roll and yaw torques on the airframe and the mean actuator power."""
     from wingbeat.studies.crank_drive import SWEEP_POINT as CRANK
     from wingbeat.studies.crank_drive import is_crank_drive
 

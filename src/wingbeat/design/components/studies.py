@@ -1,8 +1,9 @@
 """``[studies.*]`` tables: the trade studies a design asks for, each run only if present.
 
 The crank-drive studies of Rayman, Jawad & Vejdani (gear ratio × voltage, phase
-portraits, aerodynamic torque over a cycle, wing strength, start-up transient) and the
-differential-lock comparison of Sreetharan & Wood. A study
+portraits, aerodynamic torque over a cycle, wing strength, start-up transient), the
+differential-lock comparison of Sreetharan & Wood and the control sweep, four-bar
+kinematics and passive-rotation comparison of Finio et al. A study
 table is one field of :class:`Studies` (the registry of study tables) and one runner in
 :mod:`wingbeat.studies`; :func:`wingbeat.design.vehicle.resolve` checks that the design
 can run it (e.g. a gear study needs a geared motor on a constant supply).
@@ -12,8 +13,10 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
+from wingbeat.design.components import AERODYNAMICS, one_of
+from wingbeat.design.components.wings import Rotation
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 
 
@@ -60,6 +63,53 @@ class DifferentialLockStudy(Strict):
     conventional transmission); the report compares airframe torques of the two. No keys."""
 
 
+class ControlSweepStudy(Strict):
+    """``[studies.control_sweep]``: periodic steady states over drive frequency
+    (``frequency_points`` from ``frequency_min`` to ``frequency_max``) × the hybrid
+    four-bar's control position δ2 (each of ``delta2``), in one batched solve, plus each
+    δ2 at the design's drive frequency (Finio et al. Figs. 7–10)."""
+
+    frequency_min: Quantity("frequency", gt=0)
+    frequency_max: Quantity("frequency", gt=0)
+    frequency_points: int = Field(default=21, ge=2, le=401)
+    delta2: list[Quantity("length")] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.frequency_max > self.frequency_min:
+            raise ValueError("frequency_max must be greater than frequency_min")
+        return self
+
+
+class FourBarKinematicsStudy(Strict):
+    """``[studies.four_bar_kinematics]``: the hybrid four-bar as a pure linkage (δ1 a
+    displacement source of amplitude ``delta1_amplitude``): each wing's total stroke over
+    δ2 from ``delta2_min`` to ``delta2_max`` (``points``, plus the control sweep's δ2),
+    from Finio et al.'s eq. (1) and from the loop-closure solver (Fig. 5). Runs with
+    ``[studies.control_sweep]``."""
+
+    delta1_amplitude: Quantity("length", gt=0)
+    delta2_min: Quantity("length")
+    delta2_max: Quantity("length")
+    points: int = Field(default=31, ge=2, le=2001)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.delta2_max > self.delta2_min:
+            raise ValueError("delta2_max must be greater than delta2_min")
+        return self
+
+
+class PassiveComparisonStudy(Strict):
+    """``[studies.passive_comparison]``: the control sweep's design-frequency cycles again
+    with the wings' ``rotation`` and the ``aerodynamics`` replaced by these tables (e.g.
+    passively rotating wings on a compliant hinge with the passive-rotation model), to
+    compare with the design's own models. Runs with ``[studies.control_sweep]``."""
+
+    rotation: Rotation
+    aerodynamics: one_of(AERODYNAMICS)
+
+
 class Studies(Strict):
     """``[studies]``: optional trade studies run with the design."""
 
@@ -69,6 +119,9 @@ class Studies(Strict):
     strength: StrengthStudy | None = None
     transient: TransientStudy | None = None
     differential_lock: DifferentialLockStudy | None = None
+    control_sweep: ControlSweepStudy | None = None
+    four_bar_kinematics: FourBarKinematicsStudy | None = None
+    passive_comparison: PassiveComparisonStudy | None = None
 
     CRANK: ClassVar[tuple[str, ...]] = (
         "gear_ratio", "phase_portraits", "aero_torque", "strength", "transient",

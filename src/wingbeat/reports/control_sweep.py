@@ -1,7 +1,7 @@
-"""Reports of a hybrid-actuator run: the JSON-able summary, figures and netCDF datasets.
+"""Reports of the control studies: the JSON-able summary, figures and netCDF datasets.
 
-Everything here reads a :class:`~wingbeat.studies.hybrid_actuator.HybridRun` (made by
-:func:`wingbeat.studies.hybrid_actuator.run`); nothing here calls a solver. Display
+Everything here reads a :class:`~wingbeat.studies.control_sweep.ControlSweepRun` (made by
+:func:`wingbeat.studies.control_sweep.run_control_sweep`); nothing here calls a solver. Display
 units: deg, µm, mN·mm, deg/s².
 """
 
@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.studies.hybrid_actuator import (  # noqa: E402
-    HybridRun,
+from wingbeat.studies.control_sweep import (  # noqa: E402
+    ControlSweepRun,
     amplitude_difference,
     delta2_key,
     difference_variation,
@@ -37,34 +37,35 @@ def _f(x, nd=4):
     return float(np.round(float(x), nd))
 
 
-def _ends(r: HybridRun):
+def _ends(r: ControlSweepRun):
     return [float(np.min(r.delta2)), float(np.max(r.delta2))]
 
 
-def summary(r: HybridRun) -> dict:
+def summary(r: ControlSweepRun) -> dict:
     """JSON-able summary (display units in the key names)."""
     d = r.resolved.design
     fkey = f"{d.drive.frequency:g}hz"
     kin = {}
-    for d2 in sorted({0.0, *_ends(r)}):
+    for d2 in sorted({0.0, *_ends(r)}) if r.kin_delta2.size else ():
         v = np.degrees(kinematic_stroke_at(r, d2))
         kin[delta2_key(d2)] = {"left": _f(v[0]), "right": _f(v[1])}
     ends = _ends(r)
-    diff = {delta2_key(v): _f(np.degrees(np.diff(r.correlated[delta2_key(v)].stroke_pp)[0]))
+    diff = {delta2_key(v): _f(np.degrees(np.diff(r.cycles[delta2_key(v)].stroke_pp)[0]))
             for v in ends}  # fmt: skip
-    torque = {delta2_key(v): _f(yaw_torque(r.correlated[delta2_key(v)]) * MN_MM) for v in ends}
+    torque = {delta2_key(v): _f(yaw_torque(r.cycles[delta2_key(v)]) * MN_MM) for v in ends}
     accel = {
-        delta2_key(v): _f(np.degrees(yaw_acceleration(r, r.correlated[delta2_key(v)])), 1)
+        delta2_key(v): _f(np.degrees(yaw_acceleration(r, r.cycles[delta2_key(v)])), 1)
         for v in ends
-    }
+    } if d.body.yaw_inertia is not None else None  # fmt: skip
     variation = {delta2_key(v): _f(difference_variation(r, int(np.argmin(np.abs(r.delta2 - v)))))
                  for v in ends}  # fmt: skip
-    out = {
-        "case": d.meta.name,
-        "kinematic_stroke_total_deg": kin,
-        "eq1_vs_loop_closure_max_rad": float(
+    out = {"case": d.meta.name}
+    if r.kin_delta2.size:  # [studies.four_bar_kinematics]
+        out["kinematic_stroke_total_deg"] = kin
+        out["eq1_vs_loop_closure_max_rad"] = float(
             np.max(np.abs(r.kin_stroke_eq1 - r.kin_stroke_closure))
-        ),
+        )
+    out |= {
         "resonance_hz": _f(resonance(r), 3),
         f"amplitude_difference_deg_{fkey}": diff,
         f"yaw_torque_mN_mm_{fkey}": torque,
@@ -72,14 +73,14 @@ def summary(r: HybridRun) -> dict:
         "amplitude_difference_variation_over_band": variation,
         f"stroke_total_deg_{fkey}": {
             k: {"left": _f(np.degrees(c.stroke_pp[0])), "right": _f(np.degrees(c.stroke_pp[1]))}
-            for k, c in r.correlated.items()
+            for k, c in r.cycles.items()
         },
         "sweep_points": int(r.success.size),
         "sweep_failures": int((~r.success).sum()),
-        "stable": bool(all(c.stable for c in r.correlated.values())),
-        "converged": bool(r.success.all() and all(c.success for c in r.correlated.values())),
+        "stable": bool(all(c.stable for c in r.cycles.values())),
+        "converged": bool(r.success.all() and all(c.success for c in r.cycles.values())),
     }
-    if r.passive:
+    if r.compared:
         out[f"passive_rotation_{fkey}"] = {
             k: {
                 "stroke_total_deg": [_f(v) for v in np.degrees(c.stroke_pp)],
@@ -87,16 +88,16 @@ def summary(r: HybridRun) -> dict:
                 "yaw_torque_mN_mm": _f(yaw_torque(c) * MN_MM),
                 "stable": c.stable,
             }
-            for k, c in r.passive.items()
+            for k, c in r.compared.items()
         }
-        out["converged"] = out["converged"] and all(c.success for c in r.passive.values())
+        out["converged"] = out["converged"] and all(c.success for c in r.compared.values())
     return out
 
 
 # ----------------------------------------------------------------------------------------
 # datasets
 # ----------------------------------------------------------------------------------------
-def datasets(r: HybridRun) -> dict[str, xr.Dataset]:
+def datasets(r: ControlSweepRun) -> dict[str, xr.Dataset]:
     """netCDF datasets: ``kinematics``, ``sweep`` and one per design-point cycle."""
     wing = ["left", "right"]
     kin = xr.Dataset(
@@ -105,7 +106,7 @@ def datasets(r: HybridRun) -> dict[str, xr.Dataset]:
             "stroke_total_closure": (("delta2", "wing"), r.kin_stroke_closure, {"units": "rad"}),
         },
         coords={"delta2": ("delta2", r.kin_delta2, {"units": "m"}), "wing": wing},
-        attrs={"delta1_amplitude_m": r.resolved.design.kinematics.delta1_amplitude},
+        attrs={"delta1_amplitude_m": r.kin_delta1_amplitude},
     )
     sweep = xr.Dataset(
         {
@@ -129,10 +130,10 @@ def datasets(r: HybridRun) -> dict[str, xr.Dataset]:
         },
         attrs={"model": "correlated rotation (1 DOF)", "frame": "B: x fore, y left, z up; yaw = x"},
     )  # fmt: skip
-    out = {"kinematics": kin, "sweep": sweep}
-    for k, c in r.correlated.items():
+    out = {"kinematics": kin, "sweep": sweep} if r.kin_delta2.size else {"sweep": sweep}
+    for k, c in r.cycles.items():
         out[f"cycle_correlated_{k}"] = c.to_xarray()
-    for k, c in r.passive.items():
+    for k, c in r.compared.items():
         out[f"cycle_passive_{k}"] = c.to_xarray()
     return out
 
@@ -140,16 +141,16 @@ def datasets(r: HybridRun) -> dict[str, xr.Dataset]:
 # ----------------------------------------------------------------------------------------
 # figures
 # ----------------------------------------------------------------------------------------
-def figures(r: HybridRun) -> dict[str, plt.Figure]:
+def figures(r: ControlSweepRun) -> dict[str, plt.Figure]:
     """Figures like the paper's Figs. 5 and 7-10, plus the passive-rotation comparison."""
-    figs = {
-        "fig5_kinematic_stroke": _fig_kinematic(r),
+    figs = {} if not r.kin_delta2.size else {"fig5_kinematic_stroke": _fig_kinematic(r)}
+    figs |= {
         "fig7_trajectories": _fig_trajectories(r),
         "fig8_stroke_amplitude": _fig_amplitude(r),
         "fig9_amplitude_difference": _fig_difference(r),
         "fig10_yaw": _fig_yaw(r),
     }
-    if r.passive:
+    if r.compared:
         figs["passive_rotation_comparison"] = _fig_passive(r)
     return figs
 
@@ -160,14 +161,14 @@ def _label(key: str) -> str:
     return f"δ2 = {v.removesuffix('um')} µm"
 
 
-def _fig_kinematic(r: HybridRun):
+def _fig_kinematic(r: ControlSweepRun):
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     um = r.kin_delta2 * 1e6
     for i, (name, color) in enumerate((("left", "C0"), ("right", "C3"))):
         ax.plot(um, np.degrees(r.kin_stroke_eq1[:, i]), color=color, label=f"{name}, eq. (1)")
         ax.plot(um[::3], np.degrees(r.kin_stroke_closure[::3, i]), "o", color=color, mfc="none",
                 label=f"{name}, loop closure")  # fmt: skip
-    a = r.resolved.design.kinematics.delta1_amplitude * 1e6
+    a = r.kin_delta1_amplitude * 1e6
     ax.set(xlabel="control actuator δ2 [µm]", ylabel="stroke amplitude φ_tot [deg]",
            title=f"Kinematic model, δ1 = ±{a:g} µm")  # fmt: skip
     ax.legend(fontsize=8)
@@ -175,14 +176,12 @@ def _fig_kinematic(r: HybridRun):
     return fig
 
 
-def _fig_trajectories(r: HybridRun):
-    keys = [
-        delta2_key(v) for v in (min(r.delta2), 0.0, max(r.delta2)) if delta2_key(v) in r.correlated
-    ]
+def _fig_trajectories(r: ControlSweepRun):
+    keys = [delta2_key(v) for v in (min(r.delta2), 0.0, max(r.delta2)) if delta2_key(v) in r.cycles]
     fig, axes = plt.subplots(len(keys), 1, figsize=(5.5, 1.9 * len(keys) + 0.6), sharex=True,
                              layout="constrained", squeeze=False)  # fmt: skip
     for ax, k in zip(axes[:, 0], keys, strict=True):
-        c = r.correlated[k]
+        c = r.cycles[k]
         t = np.concatenate([c.time, c.time[1:] + c.period]) * 1e3
         for i, (name, color) in enumerate((("left", "C0"), ("right", "C3"))):
             y = np.degrees(np.concatenate([c.stroke[:, i], c.stroke[1:, i]]))
@@ -194,7 +193,7 @@ def _fig_trajectories(r: HybridRun):
     return fig
 
 
-def _fig_amplitude(r: HybridRun):
+def _fig_amplitude(r: ControlSweepRun):
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True, layout="constrained")
     cmap = plt.get_cmap("coolwarm")
     n = len(r.delta2)
@@ -210,7 +209,7 @@ def _fig_amplitude(r: HybridRun):
     return fig
 
 
-def _fig_difference(r: HybridRun):
+def _fig_difference(r: ControlSweepRun):
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     cmap = plt.get_cmap("coolwarm")
     n = len(r.delta2)
@@ -226,33 +225,33 @@ def _fig_difference(r: HybridRun):
     return fig
 
 
-def _fig_yaw(r: HybridRun):
+def _fig_yaw(r: ControlSweepRun):
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     um = r.delta2 * 1e6
-    tq = np.array([yaw_torque(r.correlated[delta2_key(v)]) for v in r.delta2]) * MN_MM
+    tq = np.array([yaw_torque(r.cycles[delta2_key(v)]) for v in r.delta2]) * MN_MM
     ax.plot(um, tq, "o-", color="C0", label="correlated rotation (paper's model)")
-    if r.passive:
-        tp = np.array([yaw_torque(r.passive[delta2_key(v)]) for v in r.delta2]) * MN_MM
+    if r.compared:
+        tp = np.array([yaw_torque(r.compared[delta2_key(v)]) for v in r.delta2]) * MN_MM
         ax.plot(um, tp, "s--", color="C2", label="passive rotation (comparison)")
     ax.set(xlabel="control actuator δ2 [µm]", ylabel="mean yaw torque [mN·mm]",
            title=f"Yaw torque at {r.resolved.design.drive.frequency:g} Hz")  # fmt: skip
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    sec = ax.secondary_yaxis(
-        "right",
-        functions=(
-            lambda t: np.degrees(t / MN_MM / r.resolved.design.body.yaw_inertia),
-            lambda a: np.radians(a) * r.resolved.design.body.yaw_inertia * MN_MM,
-        ),
-    )
-    sec.set_ylabel("yaw acceleration [deg/s²]")
+    inertia = r.resolved.design.body.yaw_inertia
+    if inertia is not None:
+        sec = ax.secondary_yaxis(
+            "right",
+            functions=(lambda t: np.degrees(t / MN_MM / inertia),
+                       lambda a: np.radians(a) * inertia * MN_MM),
+        )  # fmt: skip
+        sec.set_ylabel("yaw acceleration [deg/s²]")
     return fig
 
 
-def _fig_passive(r: HybridRun):
+def _fig_passive(r: ControlSweepRun):
     k = delta2_key(max(r.delta2))
     fig, axes = plt.subplots(2, 1, figsize=(5.5, 4.6), sharex=True, layout="constrained")
-    for c, style, label in ((r.correlated[k], "-", "correlated"), (r.passive[k], "--", "passive")):
+    for c, style, label in ((r.cycles[k], "-", "correlated"), (r.compared[k], "--", "passive")):
         t = c.time * 1e3
         for i, color in enumerate(("C0", "C3")):
             axes[0].plot(t, np.degrees(c.stroke[:, i]), style, color=color,
