@@ -6,6 +6,9 @@ standard library can still catch them.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 
 class WingbeatError(ValueError):
     """Base class of every error wingbeat raises for bad input."""
@@ -26,6 +29,28 @@ class DesignError(WingbeatError):
         msg = f"{key}: {problem} (got {value!r}"
         msg += f"; {allowed})" if allowed else ")"
         super().__init__(msg)
+
+
+class ParameterError(DesignError):
+    """An invalid argument of a library object (a motor, a linkage, a wing, ...).
+
+    ``key`` is the argument's name in the Python API (``torque_constant``, ``L1``,
+    ``inertia_W``), not a design-file path: components do not know where in a file their
+    values came from. The design layer builds components :func:`under` the key of their
+    table, which re-raises the error at ``<table key>.<argument>``.
+    """
+
+
+@contextmanager
+def under(key: str) -> Iterator[None]:
+    """Build components at design key ``key``: a :class:`ParameterError` raised inside is
+    re-raised as a :class:`DesignError` at ``key.<argument>`` (value, problem and allowed
+    values unchanged); every other error passes through."""
+    try:
+        yield
+    except ParameterError as err:
+        raise DesignError(f"{key}.{err.key}" if err.key else key, err.value, err.problem,
+                          err.allowed) from None  # fmt: skip
 
 
 class AssemblyError(WingbeatError):

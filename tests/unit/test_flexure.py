@@ -173,10 +173,10 @@ def test_from_material_ultimate_strength_needs_explicit_yield_strain():
     assert f.stiffness > 0
     with pytest.raises(DesignError) as ei:
         _ = f.yield_radius
-    assert ei.value.key == "flexure.yield_strain"
+    assert ei.value.key == "yield_strain"
     with pytest.raises(DesignError) as ei:
         _ = f.max_angle
-    assert ei.value.key == "flexure.yield_strain"
+    assert ei.value.key == "yield_strain"
     with pytest.raises(DesignError) as ei:
         Flexure.from_material("balsa", 0.1e-3, 1e-3, 6.25e-6, 0.3)
     assert ei.value.key == "material"
@@ -209,8 +209,8 @@ def test_flexure_bad_input_names_key(field, value):
     kw = dict(_GOOD, **{field: value})
     with pytest.raises(DesignError) as ei:
         Flexure(**kw)
-    assert ei.value.key == f"flexure.{field}"
-    assert f"flexure.{field}" in str(ei.value)
+    assert ei.value.key == f"{field}"
+    assert f"{field}" in str(ei.value)
 
 
 @pytest.mark.parametrize(

@@ -246,7 +246,7 @@ def test_check_assembly_margin_reports_near_toggle():
 @pytest.mark.parametrize("key", ["L1", "L2", "L3", "L4"])
 @pytest.mark.parametrize("value", [0.0, -1e-4, float("nan"), float("inf")])
 def test_bad_link_length_is_a_design_error(key, value):
-    with pytest.raises(DesignError, match=re.escape(f"transmission.{key}")):
+    with pytest.raises(DesignError, match=re.escape(f"{key}")):
         HybridTransmission(**{**PAPER, key: value})
 
 

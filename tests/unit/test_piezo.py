@@ -183,7 +183,7 @@ def test_energy_and_energy_density():
     assert act.energy_density(v) == pytest.approx(e / mass, rel=1e-14)
     with pytest.raises(DesignError) as ei:
         BendingActuator.bimorph(TP, EP, D31, TC, EC, L, W).energy_density(v)
-    assert ei.value.key == "actuator.layers[0].density"
+    assert ei.value.key == "layers[0].density"
 
 
 # --- (d) lumped linear actuator, Sreetharan & Wood (2010) ------------------------------------
@@ -236,13 +236,13 @@ def test_linear_actuator_from_bending_actuator():
 @pytest.mark.parametrize(
     ("kw", "key"),
     [
-        (dict(stiffness=0.0, force_per_volt=1e-3), "actuator.stiffness"),
-        (dict(stiffness=-467.0, force_per_volt=1e-3), "actuator.stiffness"),
-        (dict(stiffness=math.inf, force_per_volt=1e-3), "actuator.stiffness"),
-        (dict(stiffness=467.0, force_per_volt=0.0), "actuator.force_per_volt"),
-        (dict(stiffness=467.0, force_per_volt=math.nan), "actuator.force_per_volt"),
-        (dict(stiffness=467.0, force_per_volt=1e-3, bias_force=math.inf), "actuator.bias_force"),
-        (dict(stiffness=True, force_per_volt=1e-3), "actuator.stiffness"),
+        (dict(stiffness=0.0, force_per_volt=1e-3), "stiffness"),
+        (dict(stiffness=-467.0, force_per_volt=1e-3), "stiffness"),
+        (dict(stiffness=math.inf, force_per_volt=1e-3), "stiffness"),
+        (dict(stiffness=467.0, force_per_volt=0.0), "force_per_volt"),
+        (dict(stiffness=467.0, force_per_volt=math.nan), "force_per_volt"),
+        (dict(stiffness=467.0, force_per_volt=1e-3, bias_force=math.inf), "bias_force"),
+        (dict(stiffness=True, force_per_volt=1e-3), "stiffness"),
     ],
 )
 def test_linear_actuator_bad_input(kw, key):
@@ -263,12 +263,12 @@ def test_from_force_amplitude_bad_input():
 @pytest.mark.parametrize(
     ("kw", "key"),
     [
-        (dict(thickness=0.0, youngs_modulus=62e9), "layer.thickness"),
-        (dict(thickness=TP, youngs_modulus=-1.0), "layer.youngs_modulus"),
-        (dict(thickness=TP, youngs_modulus=62e9, d31=math.nan), "layer.d31"),
-        (dict(thickness=TP, youngs_modulus=62e9, poissons_ratio=0.5), "layer.poissons_ratio"),
-        (dict(thickness=TP, youngs_modulus=62e9, name=""), "layer.name"),
-        (dict(thickness=TP, youngs_modulus=62e9, density=0.0), "layer.density"),
+        (dict(thickness=0.0, youngs_modulus=62e9), "thickness"),
+        (dict(thickness=TP, youngs_modulus=-1.0), "youngs_modulus"),
+        (dict(thickness=TP, youngs_modulus=62e9, d31=math.nan), "d31"),
+        (dict(thickness=TP, youngs_modulus=62e9, poissons_ratio=0.5), "poissons_ratio"),
+        (dict(thickness=TP, youngs_modulus=62e9, name=""), "name"),
+        (dict(thickness=TP, youngs_modulus=62e9, density=0.0), "density"),
     ],
 )
 def test_layer_bad_input(kw, key):
@@ -280,19 +280,19 @@ def test_layer_bad_input(kw, key):
 def test_bending_actuator_bad_input():
     lay = Layer(TP, EP, D31)
     cases = [
-        (dict(layers=(), length=L, width=W), "actuator.layers"),
-        (dict(layers=("pzt",), length=L, width=W), "actuator.layers"),
-        (dict(layers=(lay,), length=0.0, width=W), "actuator.length"),
-        (dict(layers=(lay,), length=L, width=math.nan), "actuator.width"),
+        (dict(layers=(), length=L, width=W), "layers"),
+        (dict(layers=("pzt",), length=L, width=W), "layers"),
+        (dict(layers=(lay,), length=0.0, width=W), "length"),
+        (dict(layers=(lay,), length=L, width=math.nan), "width"),
         (
             dict(layers=(lay,), length=L, width=W, extension_length=-1e-3),
-            "actuator.extension_length",
+            "extension_length",
         ),
         (
             dict(layers=(lay,), length=L, width=W, field_per_volt=(1.0, 2.0)),
-            "actuator.field_per_volt",
+            "field_per_volt",
         ),
-        (dict(layers=(lay,), length=L, width=W, plate=1), "actuator.plate"),
+        (dict(layers=(lay,), length=L, width=W, plate=1), "plate"),
     ]
     for kw, key in cases:
         with pytest.raises(DesignError) as ei:
@@ -301,7 +301,7 @@ def test_bending_actuator_bad_input():
     act = BendingActuator((lay,), length=L, width=W)
     with pytest.raises(DesignError) as ei:
         act.free_deflection(100.0)  # no drive mode
-    assert ei.value.key == "actuator.field_per_volt"
+    assert ei.value.key == "field_per_volt"
     with pytest.raises(DesignError) as ei:
         act.free_deflection(fields=(1.0, 2.0))
     assert ei.value.key == "fields"
@@ -313,12 +313,12 @@ def test_bending_actuator_bad_input():
         bi.free_deflection(math.inf)
     assert ei.value.key == "voltage"
     for args, key in [
-        ((0.0, EP, D31, TC, EC, L, W), "actuator.piezo_thickness"),
-        ((TP, 0.0, D31, TC, EC, L, W), "actuator.piezo_modulus"),
-        ((TP, EP, math.nan, TC, EC, L, W), "actuator.d31"),
-        ((TP, EP, D31, -TC, EC, L, W), "actuator.core_thickness"),
-        ((TP, EP, D31, TC, None, L, W), "actuator.core_modulus"),
-        ((TP, EP, D31, TC, EC, -L, W), "actuator.length"),
+        ((0.0, EP, D31, TC, EC, L, W), "piezo_thickness"),
+        ((TP, 0.0, D31, TC, EC, L, W), "piezo_modulus"),
+        ((TP, EP, math.nan, TC, EC, L, W), "d31"),
+        ((TP, EP, D31, -TC, EC, L, W), "core_thickness"),
+        ((TP, EP, D31, TC, None, L, W), "core_modulus"),
+        ((TP, EP, D31, TC, EC, -L, W), "length"),
     ]:
         with pytest.raises(DesignError) as ei:
             BendingActuator.bimorph(*args)

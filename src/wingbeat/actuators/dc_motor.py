@@ -12,7 +12,7 @@ import math
 
 import equinox as eqx
 
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 
 
 class DCMotor(eqx.Module):
@@ -50,7 +50,7 @@ class DCMotor(eqx.Module):
             bad = not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero)
             if bad:
                 allowed = "a finite value ≥ 0" if allow_zero else "a finite value > 0"
-                raise DesignError(f"motor.{name}", value, "invalid motor constant", allowed)
+                raise ParameterError(f"{name}", value, "invalid motor constant", allowed)
 
     def current(self, voltage, speed):
         """Armature current i = (v − k_m ω_m)/R_m [A] at ``voltage`` [V], shaft ``speed`` [rad/s]."""

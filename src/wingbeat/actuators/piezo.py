@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import equinox as eqx
 import jax.numpy as jnp
 
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 
 __all__ = [
     "BendingActuator",
@@ -48,28 +48,28 @@ def _is_real(value: object) -> bool:
 
 def _positive(key: str, value: object, unit: str) -> float:
     if not _is_real(value) or not (math.isfinite(value) and value > 0):
-        raise DesignError(key, value, "must be positive and finite", f"a float > 0 {unit}")
+        raise ParameterError(key, value, "must be positive and finite", f"a float > 0 {unit}")
     return float(value)
 
 
 def _nonnegative(key: str, value: object, unit: str) -> float:
     if not _is_real(value) or not (math.isfinite(value) and value >= 0):
-        raise DesignError(key, value, "must be non-negative and finite", f"a float >= 0 {unit}")
+        raise ParameterError(key, value, "must be non-negative and finite", f"a float >= 0 {unit}")
     return float(value)
 
 
 def _finite(key: str, value: object, unit: str) -> float:
     if not _is_real(value) or not math.isfinite(value):
-        raise DesignError(key, value, "must be finite", f"a float {unit}")
+        raise ParameterError(key, value, "must be finite", f"a float {unit}")
     return float(value)
 
 
 def _check_signal(key: str, value, unit: str):
     """Scalars must be finite; arrays are passed through unchecked (may be traced)."""
     if isinstance(value, bool):
-        raise DesignError(key, value, "must be a number", f"a float or array {unit}")
+        raise ParameterError(key, value, "must be a number", f"a float or array {unit}")
     if isinstance(value, numbers.Real) and not math.isfinite(value):
-        raise DesignError(key, value, "must be finite", f"a float or array {unit}")
+        raise ParameterError(key, value, "must be finite", f"a float or array {unit}")
     return value
 
 
@@ -132,7 +132,7 @@ class LinearPiezoActuator(eqx.Module):
         }
         for name, (value, allowed) in checks.items():
             if isinstance(value, bool):
-                raise DesignError(f"actuator.{name}", value, "invalid actuator constant", allowed)
+                raise ParameterError(f"{name}", value, "invalid actuator constant", allowed)
             try:
                 v = float(value)
             except TypeError:  # traced inside jit/grad: validated at the boundary
@@ -141,7 +141,7 @@ class LinearPiezoActuator(eqx.Module):
             bad |= name == "stiffness" and v <= 0
             bad |= name == "force_per_volt" and v == 0
             if bad:
-                raise DesignError(f"actuator.{name}", value, "invalid actuator constant", allowed)
+                raise ParameterError(f"{name}", value, "invalid actuator constant", allowed)
 
     @classmethod
     def from_force_amplitude(
@@ -193,7 +193,7 @@ class LinearPiezoActuator(eqx.Module):
             ``force_per_volt = actuator.blocked_force(1 V)``.
         """
         if not isinstance(actuator, BendingActuator):
-            raise DesignError("actuator", actuator, "must be a BendingActuator")
+            raise ParameterError("actuator", actuator, "must be a BendingActuator")
         return cls(
             stiffness=actuator.stiffness,
             force_per_volt=float(actuator.blocked_force(1.0)),
@@ -278,19 +278,17 @@ class Layer:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "thickness", _positive("layer.thickness", self.thickness, "[m]"))
-        set_(self, "youngs_modulus", _positive("layer.youngs_modulus", self.youngs_modulus, "[Pa]"))
-        set_(self, "d31", _finite("layer.d31", self.d31, "[m/V]"))
+        set_(self, "thickness", _positive("thickness", self.thickness, "[m]"))
+        set_(self, "youngs_modulus", _positive("youngs_modulus", self.youngs_modulus, "[Pa]"))
+        set_(self, "d31", _finite("d31", self.d31, "[m/V]"))
         nu = self.poissons_ratio
         if not _is_real(nu) or not (math.isfinite(nu) and 0.0 <= nu < 0.5):
-            raise DesignError(
-                "layer.poissons_ratio", nu, "invalid Poisson's ratio", "0 <= nu < 0.5"
-            )
+            raise ParameterError("poissons_ratio", nu, "invalid Poisson's ratio", "0 <= nu < 0.5")
         set_(self, "poissons_ratio", float(nu))
         if not isinstance(self.name, str) or not self.name.strip():
-            raise DesignError("layer.name", self.name, "must be a non-empty string")
+            raise ParameterError("name", self.name, "must be a non-empty string")
         if self.density is not None:
-            set_(self, "density", _positive("layer.density", self.density, "[kg/m^3]"))
+            set_(self, "density", _positive("density", self.density, "[kg/m^3]"))
 
 
 @dataclass(frozen=True)
@@ -361,19 +359,19 @@ class BendingActuator:
             or len(layers) == 0
             or not all(isinstance(lay, Layer) for lay in layers)
         ):
-            raise DesignError(
-                "actuator.layers",
+            raise ParameterError(
+                "layers",
                 layers,
                 "must be a non-empty sequence of Layer",
                 "tuple[Layer, ...]",
             )
         set_(self, "layers", tuple(layers))
-        set_(self, "length", _positive("actuator.length", self.length, "[m]"))
-        set_(self, "width", _positive("actuator.width", self.width, "[m]"))
+        set_(self, "length", _positive("length", self.length, "[m]"))
+        set_(self, "width", _positive("width", self.width, "[m]"))
         set_(
             self,
             "extension_length",
-            _nonnegative("actuator.extension_length", self.extension_length, "[m]"),
+            _nonnegative("extension_length", self.extension_length, "[m]"),
         )
         if self.field_per_volt is not None:
             fpv = self.field_per_volt
@@ -382,8 +380,8 @@ class BendingActuator:
                 or not isinstance(fpv, Sequence)
                 or len(fpv) != len(layers)
             ):
-                raise DesignError(
-                    "actuator.field_per_volt",
+                raise ParameterError(
+                    "field_per_volt",
                     fpv,
                     "must give one value per layer",
                     f"a sequence of {len(layers)} floats [1/m]",
@@ -391,10 +389,10 @@ class BendingActuator:
             set_(
                 self,
                 "field_per_volt",
-                tuple(_finite("actuator.field_per_volt", f, "[1/m]") for f in fpv),
+                tuple(_finite("field_per_volt", f, "[1/m]") for f in fpv),
             )
         if not isinstance(self.plate, bool):
-            raise DesignError("actuator.plate", self.plate, "must be a bool", "True or False")
+            raise ParameterError("plate", self.plate, "must be a bool", "True or False")
 
     @classmethod
     def bimorph(
@@ -452,10 +450,10 @@ class BendingActuator:
         -------
         BendingActuator
         """
-        tp = _positive("actuator.piezo_thickness", piezo_thickness, "[m]")
-        _positive("actuator.piezo_modulus", piezo_modulus, "[Pa]")
-        _finite("actuator.d31", d31, "[m/V]")
-        tc = _nonnegative("actuator.core_thickness", core_thickness, "[m]")
+        tp = _positive("piezo_thickness", piezo_thickness, "[m]")
+        _positive("piezo_modulus", piezo_modulus, "[Pa]")
+        _finite("d31", d31, "[m/V]")
+        tc = _nonnegative("core_thickness", core_thickness, "[m]")
 
         def piezo(name: str) -> Layer:
             return Layer(tp, piezo_modulus, d31, piezo_poissons_ratio, name, piezo_density)
@@ -463,7 +461,7 @@ class BendingActuator:
         layers = [piezo("piezo (bottom)")]
         fpv = [0.0]
         if tc > 0:
-            em = _positive("actuator.core_modulus", core_modulus, "[Pa]")
+            em = _positive("core_modulus", core_modulus, "[Pa]")
             layers.append(Layer(tc, em, 0.0, core_poissons_ratio, "core", core_density))
             fpv.append(0.0)
         layers.append(piezo("piezo (top)"))
@@ -540,8 +538,8 @@ class BendingActuator:
         """Mass of the active length, ``w L Σ ρ_i t_i`` [kg]; needs every layer's density."""
         for i, lay in enumerate(self.layers):
             if lay.density is None:
-                raise DesignError(
-                    f"actuator.layers[{i}].density",
+                raise ParameterError(
+                    f"layers[{i}].density",
                     None,
                     "needed for the mass",
                     "a float > 0 [kg/m^3]",
@@ -555,8 +553,8 @@ class BendingActuator:
     def layer_fields(self, voltage) -> tuple:
         """Field in each layer, ``E3_i = field_per_volt_i V`` [V/m], for a drive ``voltage`` [V]."""
         if self.field_per_volt is None:
-            raise DesignError(
-                "actuator.field_per_volt",
+            raise ParameterError(
+                "field_per_volt",
                 None,
                 "needed to drive the actuator with a voltage (or pass fields=)",
                 "one value per layer [1/m]",
@@ -566,7 +564,7 @@ class BendingActuator:
 
     def _fields(self, voltage, fields) -> tuple:
         if (voltage is None) == (fields is None):
-            raise DesignError(
+            raise ParameterError(
                 "voltage",
                 voltage,
                 "give exactly one of voltage and fields",
@@ -579,7 +577,7 @@ class BendingActuator:
             or not isinstance(fields, Sequence)
             or len(fields) != len(self.layers)
         ):
-            raise DesignError(
+            raise ParameterError(
                 "fields",
                 fields,
                 "must give one field per layer",

@@ -21,7 +21,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 
 
 class CoefficientModel(eqx.Module):
@@ -137,7 +137,7 @@ def _check_coefficient(name: str, value, positive: bool = False) -> None:
     except (TypeError, ValueError):
         return  # traced value inside a transform: validated at the boundary instead
     if not jnp.isfinite(v) or (positive and v <= 0):
-        raise DesignError(
+        raise ParameterError(
             name, value, "invalid coefficient", "a finite number" + (" > 0" if positive else "")
         )
 

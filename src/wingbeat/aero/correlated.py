@@ -32,7 +32,7 @@ import numpy as np
 
 from wingbeat.aero.coefficients import CoefficientModel
 from wingbeat.aero.quasi_steady import RHO_AIR
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 from wingbeat.geometry.planform import Planform
 
 __all__ = ["RotationCorrelation", "StrokePlaneAero"]
@@ -42,7 +42,7 @@ def _check(key, value, allowed, positive=True):
     if isinstance(value, (int, float, np.floating)):
         v = float(value)
         if not np.isfinite(v) or (positive and v <= 0):
-            raise DesignError(key, value, "invalid value", allowed)
+            raise ParameterError(key, value, "invalid value", allowed)
 
 
 class RotationCorrelation(eqx.Module):
@@ -64,11 +64,11 @@ class RotationCorrelation(eqx.Module):
     center: float = 0.0
 
     def __check_init__(self):
-        _check("rotation.reference_amplitude", self.reference_amplitude, "an angle > 0")
+        _check("reference_amplitude", self.reference_amplitude, "an angle > 0")
         for key in ("mid_angle", "end_angle"):
             v = getattr(self, key)
             if isinstance(v, (int, float, np.floating)) and not (0 < v <= np.pi / 2 + 1e-12):
-                raise DesignError(f"rotation.{key}", v, "out of range", "an angle in (0, 90] deg")
+                raise ParameterError(f"{key}", v, "out of range", "an angle in (0, 90] deg")
 
     def angle_of_attack(self, phi):
         """α(φ) [rad] for stroke angle ``phi`` [rad] (any shape)."""
@@ -105,9 +105,9 @@ class StrokePlaneAero(eqx.Module):
     rho: float = RHO_AIR
 
     def __check_init__(self):
-        _check("aero.cr2", self.cr2, "a value > 0 [m^4]")
-        _check("aero.cr3", self.cr3, "a value > 0 [m^5]")
-        _check("aero.rho", self.rho, "a density > 0 [kg/m^3]")
+        _check("cr2", self.cr2, "a value > 0 [m^4]")
+        _check("cr3", self.cr3, "a value > 0 [m^5]")
+        _check("rho", self.rho, "a density > 0 [kg/m^3]")
 
     @classmethod
     def from_planform(

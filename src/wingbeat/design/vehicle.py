@@ -31,7 +31,7 @@ from wingbeat.design.components.studies import Studies
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import FlappingSystem
-from wingbeat.errors import DesignError
+from wingbeat.errors import DesignError, under
 
 __all__ = [
     "ResolvedVehicle",
@@ -200,7 +200,9 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             raise DesignError("wings.rotation.reference_amplitude", "kinematic",
                               f"a {tr_t.type} has no neutral kinematic stroke to take it from",
                               "an angle, e.g. \"55 deg\"")  # fmt: skip
-        rot = rot.model_copy(update={"reference_amplitude": tr_t.neutral_half_stroke()})
+        with under("transmission"):
+            half = tr_t.neutral_half_stroke()
+        rot = rot.model_copy(update={"reference_amplitude": half})
         wings_t = wings_t.model_copy(update={"rotation": rot})
     passive = wings_t.rotation.coordinates
     if not passive and not tr_t.rotation_coordinates_optional:
@@ -208,15 +210,24 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "wings.rotation.type", wings_t.rotation.type,
             f"the {tr_t.type} model carries passively rotating wings", '"passive"',
         )  # fmt: skip
+    # components raise ParameterError with their argument names; under() puts them at
+    # the key of their table
     wings = []
     for side, key in wings_t.sides("wings"):
-        aero = aero_t.build(side, key="aerodynamics")
-        if side.type == "inertia-table":
-            wings.append(side.build(aero, aero_t.air_density, key=key))
-        else:
-            wings.append(side.build(aero, key=key))
-    kin = tr_t.kinematics(passive, key="transmission")
-    actuator = act_t.build()  # a gear train's errors carry their key path
+        with under("aerodynamics"):
+            aero = aero_t.build(side, key="aerodynamics")
+        with under(key):
+            if side.type == "inertia-table":
+                wings.append(side.build(aero, aero_t.air_density, key=key))
+            else:
+                wings.append(side.build(aero, key=key))
+    with under("transmission"):
+        kin = tr_t.kinematics(passive, key="transmission")
+        flexures = tr_t.flexure_stiffness(key="transmission")
+    with under("actuator"):
+        actuator = act_t.build()  # a gear train's errors carry their key path
+    with under("drive"):
+        drive = design.drive.build()
     if design.drive.type == "dc-supply" and (
         kin.advancing is None or not hasattr(actuator, "speed_guess")
     ):
@@ -229,9 +240,9 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
     return FlappingSystem(
         kinematics=kin,
         wings=tuple(wings),
-        flexure_stiffness=tr_t.flexure_stiffness(key="transmission"),
+        flexure_stiffness=flexures,
         actuators=(actuator,),
-        drives=(design.drive.build(),),
+        drives=(drive,),
         constraint=tr_t.constraint(kin),
     )
 
@@ -312,7 +323,8 @@ def _check_control_studies(design: VehicleDesign) -> None:
     st, t = design.studies, design.transmission
     if st.control_sweep is None:
         return
-    tr = HybridTransmission(t.L1, t.L2, t.L3, t.L4)
+    with under("transmission"):
+        tr = HybridTransmission(t.L1, t.L2, t.L3, t.L4)
     d2 = list(st.control_sweep.delta2)
     r = t.delta1_range
     tr.check_assembly((-r, r), (min(d2), max(d2)), key="studies.control_sweep.delta2")

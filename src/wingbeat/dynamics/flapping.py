@@ -49,7 +49,7 @@ from wingbeat.dynamics.wing_kinematics import (
     angular_velocity_W,
     stroke_rotation,
 )
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.differential import BalanceBarDifferential
 
@@ -145,10 +145,10 @@ class Wing(eqx.Module):
         if i.shape == (3, 3) and not isinstance(self.inertia_W, jax.core.Tracer):
             scale = float(np.abs(i).max()) if np.all(np.isfinite(i)) else 1.0
             if not np.all(np.isfinite(i)) or not np.allclose(i, i.T, rtol=0, atol=1e-10 * scale):
-                raise DesignError("wing.inertia", i.tolist(), "must be a finite symmetric 3x3")
+                raise ParameterError("inertia_W", i.tolist(), "must be a finite symmetric 3x3")
             if np.linalg.eigvalsh(i).min() < -1e-6 * np.abs(i).max():
-                raise DesignError(
-                    "wing.inertia", i.tolist(), "must be positive semi-definite (a real body)"
+                raise ParameterError(
+                    "inertia_W", i.tolist(), "must be positive semi-definite (a real body)"
                 )
 
 

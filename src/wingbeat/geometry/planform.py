@@ -23,7 +23,7 @@ from itertools import pairwise
 import numpy as np
 from scipy import integrate, special
 
-from wingbeat.errors import DesignError, WingbeatError
+from wingbeat.errors import ParameterError, WingbeatError
 
 __all__ = ["BetaChord", "MassProperties", "Planform", "Polygon", "Rectangular"]
 
@@ -36,7 +36,7 @@ def _positive(key: str, value: float, allow_zero: bool = False) -> float:
         v = math.nan
     if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
-        raise DesignError(key, value, f"must be finite and {bound}", f"a value {bound}")
+        raise ParameterError(key, value, f"must be finite and {bound}", f"a value {bound}")
     return v
 
 
@@ -47,7 +47,7 @@ def _is_whole(x: float) -> bool:
 def _leggauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss–Legendre nodes and weights on [-1, 1], validating ``n``."""
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise DesignError("n", n, "must be an integer >= 1")
+        raise ParameterError("n", n, "must be an integer >= 1")
     return np.polynomial.legendre.leggauss(int(n))
 
 
@@ -205,7 +205,7 @@ class Planform(ABC):
         MassProperties
         """
         if (areal_density is None) == (mass is None):
-            raise DesignError(
+            raise ParameterError(
                 "areal_density", areal_density, "give exactly one of areal_density and mass"
             )
         t = _positive("thickness", thickness, allow_zero=True)
@@ -253,7 +253,7 @@ class Rectangular(Planform):
     def __init__(self, span, chord, root_offset=0.0, leading_edge_offset=0.0):
         le = float(leading_edge_offset)
         if not math.isfinite(le):
-            raise DesignError("leading_edge_offset", leading_edge_offset, "must be finite")
+            raise ParameterError("leading_edge_offset", leading_edge_offset, "must be finite")
         object.__setattr__(self, "span", _positive("span", span))
         object.__setattr__(self, "chord_length", _positive("chord", chord))
         object.__setattr__(self, "root_offset", _positive("root_offset", root_offset, True))
@@ -311,29 +311,31 @@ class Polygon(Planform):
     def __post_init__(self):
         v = np.array(self.vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise DesignError("vertices", v.shape, "must be an (N, 2) array", "N >= 3 points")
+            raise ParameterError("vertices", v.shape, "must be an (N, 2) array", "N >= 3 points")
         if not np.all(np.isfinite(v)):
-            raise DesignError("vertices", v.tolist(), "must all be finite")
+            raise ParameterError("vertices", v.tolist(), "must all be finite")
         v = v[np.any(v != np.roll(v, -1, axis=0), axis=1)]  # drop repeated consecutive points
         n, x, y = len(v), v[:, 0], v[:, 1]
         if n < 3:
-            raise DesignError("vertices", n, "too few distinct points", "N >= 3 points")
+            raise ParameterError("vertices", n, "too few distinct points", "N >= 3 points")
         for i in range(n):
             a, b, c = v[i], v[(i + 1) % n], v[(i + 2) % n]
             if _orient(a, b, c) == 0 and np.dot(a - b, c - b) > 0:
-                raise DesignError("vertices", f"edges {i} and {(i + 1) % n}", "outline folds back")
+                raise ParameterError(
+                    "vertices", f"edges {i} and {(i + 1) % n}", "outline folds back"
+                )
             for j in range(i + 2, n):
                 if (j + 1) % n != i and _segments_touch(a, b, v[j], v[(j + 1) % n]):
-                    raise DesignError(
+                    raise ParameterError(
                         "vertices", f"edges {i} and {j}", "outline is self-intersecting"
                     )
         extent = max(np.ptp(x), np.ptp(y))
         if abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) <= 1e-12 * extent**2:
-            raise DesignError("vertices", v.tolist(), "outline has zero area")
+            raise ParameterError("vertices", v.tolist(), "outline has zero area")
         s = np.sign(np.diff(np.append(x, x[0])))
         s = s[s != 0]
         if np.count_nonzero(s != np.roll(s, 1)) > 2:
-            raise DesignError(
+            raise ParameterError(
                 "vertices",
                 v.tolist(),
                 "outline is not x-monotone (a line x = const crosses it more than twice)",
@@ -341,7 +343,7 @@ class Polygon(Planform):
                 "outline at most twice",
             )
         if x.min() < 0:
-            raise DesignError("vertices", float(x.min()), "min x (root_offset) must be >= 0")
+            raise ParameterError("vertices", float(x.min()), "min x (root_offset) must be >= 0")
         chains = []
         for step in (1, -1):  # walk from the root to the tip both ways round
             i = int(np.argmin(x))
@@ -420,10 +422,12 @@ class BetaChord(Planform):
     def __init__(self, span, mean_chord, r1_hat, r2_hat=None, root_offset=0.0):
         r1 = float(r1_hat)
         if not 0.0 < r1 < 1.0:
-            raise DesignError("r1_hat", r1_hat, "must lie strictly between 0 and 1", "0 < r1 < 1")
+            raise ParameterError(
+                "r1_hat", r1_hat, "must lie strictly between 0 and 1", "0 < r1 < 1"
+            )
         r2 = 0.929 * r1**0.732 if r2_hat is None else float(r2_hat)
         if not (r1 < r2 and r2**2 < r1):
-            raise DesignError(
+            raise ParameterError(
                 "r2_hat", r2_hat, "incompatible with r1_hat", f"r1_hat < r2_hat < {r1**0.5:g}"
             )
         nu = r1 * (1 - r1) / (r2**2 - r1**2) - 1
@@ -534,11 +538,11 @@ class MassProperties:
         c = np.array(self.center_W, dtype=float)
         i = np.array(self.inertia_W, dtype=float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise DesignError("center_W", c.tolist(), "must be 3 finite numbers")
+            raise ParameterError("center_W", c.tolist(), "must be 3 finite numbers")
         if i.shape != (3, 3) or not np.all(np.isfinite(i)):
-            raise DesignError("inertia_W", i.tolist(), "must be a finite 3 x 3 matrix")
+            raise ParameterError("inertia_W", i.tolist(), "must be a finite 3 x 3 matrix")
         if not np.allclose(i, i.T, rtol=1e-10, atol=1e-14 * np.abs(i).max()):
-            raise DesignError("inertia_W", i.tolist(), "must be symmetric")
+            raise ParameterError("inertia_W", i.tolist(), "must be symmetric")
         c.setflags(write=False)
         i.setflags(write=False)
         object.__setattr__(self, "mass", _positive("mass", self.mass))
@@ -556,7 +560,7 @@ class MassProperties:
         n = np.asarray(axis_W, dtype=float)
         norm = float(np.linalg.norm(n)) if n.shape == (3,) else 0.0
         if not (math.isfinite(norm) and norm > 0):
-            raise DesignError("axis_W", axis_W, "must be a finite non-zero 3-vector")
+            raise ParameterError("axis_W", axis_W, "must be a finite non-zero 3-vector")
         n = n / norm
         return float(n @ self.inertia_W @ n)
 
@@ -570,7 +574,7 @@ class MassProperties:
         """
         p = np.asarray(point_W, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise DesignError("point_W", point_W, "must be 3 finite numbers")
+            raise ParameterError("point_W", point_W, "must be 3 finite numbers")
         c, d = self.center_W, self.center_W - p
         eye = np.eye(3)
         delta = (d @ d - c @ c) * eye - (np.outer(d, d) - np.outer(c, c))

@@ -26,7 +26,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.errors import AssemblyError, ParameterError
 
 
 class CrankSlider(eqx.Module):
@@ -75,13 +75,13 @@ class CrankSlider(eqx.Module):
                 return
         for k, v in concrete.items():
             if not math.isfinite(v) or v <= 0:
-                raise DesignError(k, v, "must be a positive finite length", "a length > 0 m")
+                raise ParameterError(k, v, "must be a positive finite length", "a length > 0 m")
         try:
             h0 = float(self.h0)
         except TypeError:
             return
         if not math.isfinite(h0):
-            raise DesignError("h0", h0, "must be finite", "a finite length")
+            raise ParameterError("h0", h0, "must be finite", "a finite length")
         R, l0 = concrete["crank_radius"], concrete["rod_length"]
         if l0 <= R:
             raise AssemblyError(

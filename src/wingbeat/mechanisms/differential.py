@@ -38,7 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["BalanceBarDifferential", "FLEXURE_NAMES"]
 
@@ -92,7 +92,7 @@ class BalanceBarDifferential(eqx.Module):
         for key in ("crank_length", "coupler_length", "bar_half_length"):
             v = getattr(self, key)
             if isinstance(v, (int, float, np.floating)) and not (np.isfinite(v) and v > 0):
-                raise DesignError(f"transmission.{key}", v, "must be a finite length > 0")
+                raise ParameterError(f"{key}", v, "must be a finite length > 0")
 
     @property
     def transmission_ratio(self) -> float:

@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["FourBar"]
 
@@ -47,9 +47,9 @@ class FourBar(eqx.Module):
         for key in ("ground", "input", "coupler", "output"):
             v = getattr(self, key)
             if isinstance(v, (int, float, np.floating)) and not (np.isfinite(v) and v > 0):
-                raise DesignError(f"fourbar.{key}", v, "must be a finite length > 0")
+                raise ParameterError(f"{key}", v, "must be a finite length > 0")
         if self.branch not in (1, -1):
-            raise DesignError("fourbar.branch", self.branch, "invalid branch", "+1 or -1")
+            raise ParameterError("branch", self.branch, "invalid branch", "+1 or -1")
 
     # -- loop closure ------------------------------------------------------------------
     def _closure(self, theta):

@@ -35,7 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["HybridTransmission", "dyad_joint", "finio_eq1"]
 
@@ -118,7 +118,7 @@ class HybridTransmission(eqx.Module):
         for key in ("L1", "L2", "L3", "L4"):
             v = getattr(self, key)
             if isinstance(v, (int, float, np.floating)) and not (np.isfinite(v) and v > 0):
-                raise DesignError(f"transmission.{key}", v, "must be a finite length > 0")
+                raise ParameterError(f"{key}", v, "must be a finite length > 0")
 
     @property
     def output_arm(self):

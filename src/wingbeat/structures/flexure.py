@@ -32,7 +32,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 from wingbeat.structures.materials import Material
 from wingbeat.structures.materials import material as _lookup_material
 
@@ -50,28 +50,30 @@ def _positive(key: str, value: object, unit: str) -> float:
         or not isinstance(value, numbers.Real)
         or not (math.isfinite(value) and value > 0)
     ):
-        raise DesignError(key, value, "must be positive and finite", f"a float > 0 {unit}")
+        raise ParameterError(key, value, "must be positive and finite", f"a float > 0 {unit}")
     return float(value)
 
 
 def _poisson(key: str, value: object) -> float:
     v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
     if v is None or not (math.isfinite(v) and 0.0 <= v < 0.5):
-        raise DesignError(key, value, "invalid Poisson's ratio", "0 <= nu < 0.5 [-]")
+        raise ParameterError(key, value, "invalid Poisson's ratio", "0 <= nu < 0.5 [-]")
     return float(v)
 
 
 def _yield_strain(key: str, value: object) -> float:
     v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
     if v is None or not (math.isfinite(v) and 0.0 < v < 1.0):
-        raise DesignError(key, value, "invalid yield strain", "0 < eps_Y < 1 [-] (0.0014 = 0.14 %)")
+        raise ParameterError(
+            key, value, "invalid yield strain", "0 < eps_Y < 1 [-] (0.0014 = 0.14 %)"
+        )
     return float(v)
 
 
 def _joint_angle(key: str, value: object) -> float:
     v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
     if v is None or not (math.isfinite(v) and 0.0 < v <= math.pi):
-        raise DesignError(
+        raise ParameterError(
             key, value, "invalid joint angle", "0 < theta <= pi [rad] (angle between the links)"
         )
     return float(v)
@@ -146,7 +148,7 @@ def flexure_yield_radius_from_stress(
     s_y = _positive("yield_strength", yield_strength, "[Pa]")
     nu = _poisson("poissons_ratio", poissons_ratio)
     if s_y >= e:
-        raise DesignError(
+        raise ParameterError(
             "yield_strength", yield_strength, "must be below youngs_modulus", f"< {e} [Pa]"
         )
     return e * t * _biaxial_factor(nu) / (2.0 * s_y)
@@ -243,16 +245,14 @@ class Flexure:
             ("thickness", "[m]"),
             ("youngs_modulus", "[Pa]"),
         ):
-            object.__setattr__(self, fld, _positive(f"flexure.{fld}", getattr(self, fld), unit))
-        object.__setattr__(
-            self, "poissons_ratio", _poisson("flexure.poissons_ratio", self.poissons_ratio)
-        )
+            object.__setattr__(self, fld, _positive(f"{fld}", getattr(self, fld), unit))
+        object.__setattr__(self, "poissons_ratio", _poisson("poissons_ratio", self.poissons_ratio))
         if self.yield_strain is not None:
             object.__setattr__(
-                self, "yield_strain", _yield_strain("flexure.yield_strain", self.yield_strain)
+                self, "yield_strain", _yield_strain("yield_strain", self.yield_strain)
             )
         if not isinstance(self.plate, bool):
-            raise DesignError("flexure.plate", self.plate, "must be a bool", "True or False")
+            raise ParameterError("plate", self.plate, "must be a bool", "True or False")
 
     @classmethod
     def from_material(
@@ -291,7 +291,7 @@ class Flexure:
         """
         mat = _lookup_material(material) if isinstance(material, str) else material
         if not isinstance(mat, Material):
-            raise DesignError("material", material, "must be a Material or a table key")
+            raise ParameterError("material", material, "must be a Material or a table key")
         if yield_strain is None and mat.strength_kind == "yield":
             yield_strain = mat.strength / mat.youngs_modulus
         return cls(
@@ -348,7 +348,7 @@ class Flexure:
             σ [Pa].
         """
         if isinstance(angle, numbers.Real) and not math.isfinite(angle):
-            raise DesignError("angle", angle, "must be finite", "a float [rad]")
+            raise ParameterError("angle", angle, "must be finite", "a float [rad]")
         nu = self.poissons_ratio
         return (
             self.youngs_modulus
@@ -359,8 +359,8 @@ class Flexure:
 
     def _need_yield_strain(self) -> float:
         if self.yield_strain is None:
-            raise DesignError(
-                "flexure.yield_strain", None, "needed for the yield limit", "0 < eps_Y < 1 [-]"
+            raise ParameterError(
+                "yield_strain", None, "needed for the yield limit", "0 < eps_Y < 1 [-]"
             )
         return self.yield_strain
 

@@ -15,7 +15,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from wingbeat.errors import DesignError
+from wingbeat.errors import ParameterError
 from wingbeat.structures.materials import Material, material
 
 __all__ = ["WingStrength", "minimum_thickness", "sheet_bending_stress", "wing_root_strength"]
@@ -30,7 +30,7 @@ def _positive(name: str, value: object, unit: str) -> float:
         or not isinstance(value, numbers.Real)
         or not (math.isfinite(value) and value > 0)
     ):
-        raise DesignError(name, value, "must be positive and finite", f"a float > 0 {unit}")
+        raise ParameterError(name, value, "must be positive and finite", f"a float > 0 {unit}")
     return float(value)
 
 
@@ -41,7 +41,7 @@ def _moment(value: object) -> float:
         or not isinstance(value, numbers.Real)
         or not (math.isfinite(value) and value != 0)
     ):
-        raise DesignError(
+        raise ParameterError(
             "root_moment", value, "must be finite and non-zero", "a float [N m] (sign ignored)"
         )
     return abs(float(value))

@@ -7,7 +7,7 @@ A sweep takes a design (the parsed TOML table), a :class:`SweepSpec` — grid ax
 1. the point's values are written into a copy of the design table at their dotted
    keys (as unit strings, exactly as a user would write them) and the copy is
    validated like any design file, so units and ranges are checked per point;
-2. the design kind's *point protocol* (:func:`point_protocol`) builds the numerical
+2. the design's *point protocol* (:func:`point_protocol`) builds the numerical
    model, and the points of a chunk are solved together by
    :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
    ``vmap``-batched solve) — or, for autonomous models with their own orbit solver
@@ -245,7 +245,7 @@ def parse_sample(text: str) -> SampleParameter:
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PointProtocol:
-    """How one design kind is evaluated at a sweep point.
+    """How a design is evaluated at a sweep point (chosen by :func:`wingbeat.studies.vehicle.sweep_point`).
 
     Attributes
     ----------
@@ -327,7 +327,7 @@ def evaluate_chunk(
 ) -> dict:
     """Evaluate points ``start … stop−1`` of a sweep (in this process; also a Dask task).
 
-    ``y_start`` (state at t = 0 [SI]) replaces the design kind's start from rest
+    ``y_start`` (state at t = 0 [SI]) replaces the point protocol's start from rest
     (``warm_start``). Returns a dict of arrays: one (n,) float array per metric,
     ``success`` (n,) bool and ``reason`` (n,) str.
     """

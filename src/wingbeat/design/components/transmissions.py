@@ -13,7 +13,7 @@ from pydantic import Field, model_validator
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import CrankSliderKinematics, DragParityKinematics, StrokeLock
 from wingbeat.dynamics.hybrid import HybridKinematics
-from wingbeat.errors import AssemblyError, DesignError
+from wingbeat.errors import AssemblyError, DesignError, under
 from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
@@ -91,11 +91,11 @@ class FlexureTable(Strict):
             mat = material(self.material)
         except DesignError as err:
             raise DesignError(f"{key}.material", err.value, err.problem, err.allowed) from None
-        return float(
-            Flexure.from_material(mat, length=self.length, width=self.width,
-                                  thickness=self.thickness,
-                                  poissons_ratio=self.poissons_ratio).stiffness
-        )  # fmt: skip
+        with under(key):
+            flexure = Flexure.from_material(mat, length=self.length, width=self.width,
+                                            thickness=self.thickness,
+                                            poissons_ratio=self.poissons_ratio)  # fmt: skip
+        return float(flexure.stiffness)
 
 
 class BalanceBarTable(Strict):
@@ -164,7 +164,9 @@ class HybridFourBarTable(Strict):
         """Half the neutral kinematic stroke at δ1 = ±``delta1_range``, δ2 = 0 [rad]
         (for ``reference_amplitude = "kinematic"``, as the hybrid-actuator case)."""
         tr = HybridTransmission(self.L1, self.L2, self.L3, self.L4)
-        return 0.5 * float(tr.stroke_totals(self.delta1_range, 0.0)[0])
+        r = self.delta1_range  # it must assemble there (AssemblyError naming the table)
+        tr.check_assembly((-r, r), (0.0, 0.0), key="transmission")
+        return 0.5 * float(tr.stroke_totals(r, 0.0)[0])
 
     def flexure_stiffness(self, key: str = "transmission"):
         """No flexures (ideal pins, as in the paper's kinematics)."""
