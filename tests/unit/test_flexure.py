@@ -209,8 +209,8 @@ def test_flexure_bad_input_names_key(field, value):
     kw = dict(_GOOD, **{field: value})
     with pytest.raises(DesignError) as ei:
         Flexure(**kw)
-    assert ei.value.key == f"{field}"
-    assert f"{field}" in str(ei.value)
+    assert ei.value.key == field
+    assert str(ei.value).startswith(f"{field}: ")
 
 
 @pytest.mark.parametrize(

@@ -17,8 +17,6 @@ Independent references, all written here:
 
 from __future__ import annotations
 
-import re
-
 import equinox as eqx
 import jax
 import numpy as np
@@ -246,8 +244,9 @@ def test_check_assembly_margin_reports_near_toggle():
 @pytest.mark.parametrize("key", ["L1", "L2", "L3", "L4"])
 @pytest.mark.parametrize("value", [0.0, -1e-4, float("nan"), float("inf")])
 def test_bad_link_length_is_a_design_error(key, value):
-    with pytest.raises(DesignError, match=re.escape(f"{key}")):
+    with pytest.raises(DesignError) as info:
         HybridTransmission(**{**PAPER, key: value})
+    assert info.value.key == key  # the argument's name (the design layer adds the table)
 
 
 # ---- (i) the RRR dyad --------------------------------------------------------------------

@@ -1,8 +1,8 @@
 """Set values in a TOML design file's text, keeping its comments, order and layout.
 
-``set_values(text, {"wings.rotation.hinge_stiffness": '"4.2290 uN*m/rad"'})`` replaces the value of
-``stiffness`` under the ``[hinge]`` header (or adds the line right after the header when
-the key is not there yet) and leaves every other line, comment and blank line as it was.
+``set_values(text, {"wings.rotation.hinge_stiffness": '"4.2290 uN*m/rad"'})`` replaces
+the value of ``hinge_stiffness`` under the ``[wings.rotation]`` header (or adds the line
+right after the header when the key is not there yet) and leaves every other line, comment and blank line as it was.
 The result is checked to parse and to hold the new values. Keys must live in a
 ``[table]`` header of their own (``a.b.c`` → header ``[a.b]``, key ``c``) or at the top
 level; a key inside an inline table or an array of tables raises ``ValueError``.

@@ -22,7 +22,8 @@ def _format(value: float, unit: str):
 def apply_values(design: dict, keys, values, units) -> dict:
     """A copy of the design table with ``values`` written at the dotted ``keys``.
 
-    A key naming a list (e.g. ``drive.delta2``) is replaced by the one-element list.
+    A key naming a list (e.g. ``studies.control_sweep.delta2``) is replaced by the
+    one-element list.
     """
     data = copy.deepcopy(design)
     for key, v, u in zip(keys, values, units, strict=True):

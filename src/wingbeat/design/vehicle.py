@@ -6,12 +6,14 @@ A design file is a set of component tables, each with a ``type`` (registries in 
     [actuator]      type = "dc-motor" | "linear-piezo"
     [drive]         type = "dc-supply" | "sinusoid"
     [transmission]  type = "crank-slider" | "balance-bar-differential" | "hybrid-four-bar"
-    [wings]         type = "rectangular-plate" | "inertia-table", with [wings.rotation]
+    [wings]         type = "rectangular-plate" | "inertia-table" (one wing, mirrored) |
+                    "left-right" (with [wings.left], [wings.right]), with [wings.rotation]
                     type = "passive" | "fixed" | "correlated"
     [aerodynamics]  type = "stroke-torque" | "passive-rotation" | "stroke-plane"
     [body]          yaw_inertia (optional: the airframe's inertia for yaw accelerations)
     [solver]        transient_periods, samples_per_period, rtol, atol
     [studies.*]     trade studies to run with the design (design/components/studies.py)
+    [variants.*]    the design with values changed, run as more trials by a study
     [notes]         free text
 
 :func:`resolve` validates the combination (the actuator's output must match the
@@ -273,15 +275,17 @@ def crank_drive(design: VehicleDesign) -> CrankDrive | None:
 
 def _check_studies(design: VehicleDesign) -> None:
     st, d = design.studies, design
+    # the crank studies take one wing (mirrored): not a left-right pair
     crank = (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
-             and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates)  # fmt: skip
+             and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates
+             and d.wings.type != "left-right")  # fmt: skip
     for name in st.CRANK:
         if getattr(st, name) is not None and not crank:
             raise DesignError(
                 f"studies.{name}", "present",
                 "the studies run on a crank drive whose only coordinate is the crank angle",
-                "a dc-motor on a dc-supply turning a crank-slider with fixed or correlated "
-                "wings, or remove the table",
+                "a dc-motor on a dc-supply turning a crank-slider with one (mirrored) fixed "
+                "or correlated wing, or remove the table",
             )  # fmt: skip
     needs = {  # beyond the crank drive every study needs
         "aero_torque": (d.aerodynamics.type == "stroke-torque" and d.transmission.type == "crank-slider",
@@ -343,7 +347,7 @@ def _check_control_studies(design: VehicleDesign) -> None:
                     key = f"{where}.{theirs}{err.key[len(mine) :]}"
                     break
             else:
-                key = f"{where} (gives {err.key})"
+                raise  # not from the replaced tables
             raise DesignError(key, err.value, err.problem, err.allowed) from None
 
 
@@ -357,7 +361,8 @@ def passive_comparison_design(design: VehicleDesign) -> VehicleDesign:
 
 
 def resolve(design: VehicleDesign, source: str) -> ResolvedVehicle:
-    """Check the combination and build the system (raises DesignError / AssemblyError)."""
-    _check_studies(design)
+    """Check the combination and build the system, then check the studies against it
+    (raises DesignError / AssemblyError; the design's own errors come first)."""
     system = crank_drive(design) or build_system(design)
+    _check_studies(design)
     return ResolvedVehicle(design, system, source)

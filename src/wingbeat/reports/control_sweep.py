@@ -37,6 +37,13 @@ def _f(x, nd=4):
     return float(np.round(float(x), nd))
 
 
+def _models(r: ControlSweepRun) -> tuple[str, str]:
+    """Names of the design's rotation model and the comparison's (e.g. correlated, passive)."""
+    d = r.resolved.design
+    pc = d.studies.passive_comparison
+    return d.wings.rotation.type, (pc.rotation.type if pc is not None else "")
+
+
 def _ends(r: ControlSweepRun):
     return [float(np.min(r.delta2)), float(np.max(r.delta2))]
 
@@ -81,7 +88,7 @@ def summary(r: ControlSweepRun) -> dict:
         "converged": bool(r.success.all() and all(c.success for c in r.cycles.values())),
     }
     if r.compared:
-        out[f"passive_rotation_{fkey}"] = {
+        out[f"{_models(r)[1]}_rotation_{fkey}"] = {
             k: {
                 "stroke_total_deg": [_f(v) for v in np.degrees(c.stroke_pp)],
                 "rotation_amplitude_deg": [_f(v) for v in np.degrees(c.rotation_amplitude)],
@@ -128,13 +135,13 @@ def datasets(r: ControlSweepRun) -> dict[str, xr.Dataset]:
             "wing": wing,
             "axis": ["x", "y", "z"],
         },
-        attrs={"model": "correlated rotation (1 DOF)", "frame": "B: x fore, y left, z up; yaw = x"},
+        attrs={"model": f"{_models(r)[0]} rotation", "frame": "B: x fore, y left, z up; yaw = x"},
     )  # fmt: skip
     out = {"kinematics": kin, "sweep": sweep} if r.kin_delta2.size else {"sweep": sweep}
     for k, c in r.cycles.items():
-        out[f"cycle_correlated_{k}"] = c.to_xarray()
+        out[f"cycle_{_models(r)[0]}_{k}"] = c.to_xarray()
     for k, c in r.compared.items():
-        out[f"cycle_passive_{k}"] = c.to_xarray()
+        out[f"cycle_{_models(r)[1]}_{k}"] = c.to_xarray()
     return out
 
 
@@ -229,10 +236,11 @@ def _fig_yaw(r: ControlSweepRun):
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     um = r.delta2 * 1e6
     tq = np.array([yaw_torque(r.cycles[delta2_key(v)]) for v in r.delta2]) * MN_MM
-    ax.plot(um, tq, "o-", color="C0", label="correlated rotation (paper's model)")
+    own, other = _models(r)
+    ax.plot(um, tq, "o-", color="C0", label=f"{own} rotation (the design's model)")
     if r.compared:
         tp = np.array([yaw_torque(r.compared[delta2_key(v)]) for v in r.delta2]) * MN_MM
-        ax.plot(um, tp, "s--", color="C2", label="passive rotation (comparison)")
+        ax.plot(um, tp, "s--", color="C2", label=f"{other} rotation (comparison)")
     ax.set(xlabel="control actuator δ2 [µm]", ylabel="mean yaw torque [mN·mm]",
            title=f"Yaw torque at {r.resolved.design.drive.frequency:g} Hz")  # fmt: skip
     ax.grid(alpha=0.3)
@@ -251,7 +259,8 @@ def _fig_yaw(r: ControlSweepRun):
 def _fig_passive(r: ControlSweepRun):
     k = delta2_key(max(r.delta2))
     fig, axes = plt.subplots(2, 1, figsize=(5.5, 4.6), sharex=True, layout="constrained")
-    for c, style, label in ((r.cycles[k], "-", "correlated"), (r.compared[k], "--", "passive")):
+    own, other = _models(r)
+    for c, style, label in ((r.cycles[k], "-", own), (r.compared[k], "--", other)):
         t = c.time * 1e3
         for i, color in enumerate(("C0", "C3")):
             axes[0].plot(t, np.degrees(c.stroke[:, i]), style, color=color,

@@ -194,7 +194,7 @@ def _key(text: str, what: str) -> tuple[str, str]:
 
 _EXAMPLES = {
     "--vary": '"drive.frequency=20 Hz:40 Hz:21"',
-    "--sample": '"wing.mass=normal(0.6 mg, 0.03 mg)"',
+    "--sample": '"wings.mass=normal(0.6 mg, 0.03 mg)"',
 }
 
 
@@ -221,7 +221,7 @@ def parse_grid(text: str) -> GridAxis:
 
 
 def parse_sample(text: str) -> SampleParameter:
-    """``"wing.mass=normal(0.6 mg, 0.03 mg)"`` or ``uniform(LOW, HIGH)`` -> :class:`SampleParameter`."""
+    """``"wings.mass=normal(0.6 mg, 0.03 mg)"`` or ``uniform(LOW, HIGH)`` -> :class:`SampleParameter`."""
     key, rest = _key(text, "--sample")
     m = re.fullmatch(r"(normal|uniform)\((.+),(.+)\)", rest.strip())
     if not m:
@@ -300,6 +300,7 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     the same step bound (so it shares the chunks' compilation). Raises ``DesignError``
     if it does not converge.
     """
+    design = swept_design(design)
     from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.design.load import validate
 
@@ -422,6 +423,7 @@ def check_sweep(design: dict, spec: SweepSpec) -> None:
     with the key named, and nothing is computed or written. Their models must have the
     design's structure (a swept count or strip number would change array shapes).
     """
+    design = swept_design(design)
     from wingbeat.design.load import validate
 
     proto = point_protocol(design)
