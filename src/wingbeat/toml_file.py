@@ -12,15 +12,41 @@ from wingbeat.errors import DesignFileError
 __all__ = ["read_toml"]
 
 
+MAX_BYTES = 1_000_000
+"""Largest design file read [bytes]: design files are a few kB; anything this big is not one."""
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; missing files and syntax errors raise DesignFileError."""
+    """Parse a TOML design file (UTF-8, at most :data:`MAX_BYTES`).
+
+    A missing or unreadable file, one that is too big, not UTF-8, not valid TOML or
+    nested deeper than the parser can follow raises :class:`DesignFileError` (one line
+    naming the file and the problem).
+    """
     p = Path(path)
+    if not str(path).strip():
+        raise DesignFileError("the design file name is empty: give a file or a bundled case")
     if not p.is_file():
         raise DesignFileError(f"{p}: design file not found")
     try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignFileError(f"{p}: not valid TOML ({exc})") from None
+        if p.stat().st_size > MAX_BYTES:
+            raise DesignFileError(
+                f"{p}: {p.stat().st_size / 1e6:.1f} MB is too big for a design file "
+                f"(at most {MAX_BYTES / 1e6:g} MB)"
+            )
+        raw = p.read_bytes()
     except OSError as exc:
         raise DesignFileError(f"{p}: cannot read ({exc.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DesignFileError(
+            f"{p}: not UTF-8 text (byte {exc.start}: {raw[exc.start : exc.start + 1]!r}); "
+            "save the file as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignFileError(f"{p}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise DesignFileError(f"{p}: not valid TOML (nested too deeply to read)") from None

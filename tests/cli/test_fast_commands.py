@@ -26,16 +26,45 @@ print("JAX-IMPORTED" if "jax" in sys.modules else "NO-JAX", code, file=sys.stder
 @pytest.mark.parametrize(
     ("args", "code"),
     [(["--help"], 0), (["cases"], 0), (["check", "no-such-file.toml"], 2),
-     (["check", "bad.toml"], 2), (["run", "no-such-file.toml"], 2)],
+     (["check", "bad.toml"], 2), (["run", "no-such-file.toml"], 2),
+     (["calibrate", "no-such-case"], 2),
+     (["sweep", "no-such-file.toml", "--vary", "drive.frequency=1 Hz:2 Hz:2", "--out", "x.nc"], 2)],
 )  # fmt: skip
 def test_command_answers_without_importing_jax(tmp_path, args, code):
     (tmp_path / "bad.toml").write_text("x = [\n")
+    _probe(tmp_path, args, code)
+
+
+def _probe(tmp_path, args, code):
     proc = subprocess.run([sys.executable, "-c", PROBE.format(args=args)], cwd=tmp_path,
                           capture_output=True, text=True, timeout=60)  # fmt: skip
     last = proc.stderr.strip().splitlines()[-1]
     assert last == f"NO-JAX {code}", proc.stderr
     if code == 2:  # the one-line error, then the probe's line
-        assert proc.stderr.strip().splitlines()[0].startswith("wingbeat: error: ")
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 2 and lines[0].startswith("wingbeat: error: "), proc.stderr
+        return lines[0]
+    return None
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("latin1.toml", 'x = "\xff"\n'.encode("latin-1"), "not UTF-8 text (byte 5"),
+        ("utf16.toml", '[meta]\nname = "x"\n'.encode("utf-16"), "not UTF-8 text"),
+        ("deep.toml", b"x = " + b"[" * 1000 + b"]" * 1000 + b"\n", "nested too deeply"),
+        ("big.toml", b"# " + b"x" * 1_100_000 + b"\n", "too big for a design file"),
+        ("", None, "the design file name is empty"),
+    ],
+)
+def test_unreadable_files_are_one_line_errors(tmp_path, name, content, message):
+    """Issue 19's file-level cases: bytes that are not UTF-8, nesting deeper than the
+    parser follows, a huge file and an empty name each give one line and exit 2 (no
+    traceback, no JAX), and ``check ""`` does not validate the default case."""
+    if content is not None:
+        (tmp_path / name).write_bytes(content)
+    first = _probe(tmp_path, ["check", name], 2)
+    assert message in first, first
 
 
 def test_library_modules_that_compute_get_64_bit_jax():

@@ -41,7 +41,9 @@ def _resolve_target(target: str | None):
     from wingbeat.cases import CASES, DEFAULT_CASE
     from wingbeat.toml_file import read_toml
 
-    name = target or DEFAULT_CASE
+    name = DEFAULT_CASE if target is None else target
+    if not name.strip():
+        raise DesignFileError("the design file name is empty: give a file or a bundled case")
     case = CASES.get(name)
     path = case.design_path if case is not None else Path(name)
     if case is None and not path.suffix and not path.exists():
@@ -139,11 +141,11 @@ def calibrate_cmd(
     ] = None,
 ) -> None:
     """Rerun a case's calibration of the values its paper leaves out (by design-file keys)."""
-    _enable_compilation_cache()
     from wingbeat.cases import CASES
 
     if case not in CASES:
         raise _fail(DesignFileError(f"{case}: not a bundled case ({', '.join(CASES)})"))
+    _enable_compilation_cache()
     mod = CASES[case].load_module()
     if not hasattr(mod, "calibrate"):
         raise _fail(DesignFileError(f"{case}: this case has no calibrated values"))
@@ -215,15 +217,22 @@ def sweep_cmd(
     ] = False,
 ) -> None:
     """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
-    _enable_compilation_cache()
-    from wingbeat.studies.sweep import SweepSpec, check_sweep, parse_grid, parse_sample, run_sweep
     from wingbeat.toml_file import read_toml
 
     try:
         from wingbeat.cases import CASES
 
         path = CASES[target].design_path if target in CASES else Path(target)
-        design = read_toml(path)
+        design = read_toml(path)  # a missing or unreadable file fails before JAX loads
+        _enable_compilation_cache()
+        from wingbeat.studies.sweep import (
+            SweepSpec,
+            check_sweep,
+            parse_grid,
+            parse_sample,
+            run_sweep,
+        )
+
         if workers is not None and scheduler is not None:
             raise DesignFileError("give --workers or --scheduler, not both")
         if workers is not None and workers < 1:
