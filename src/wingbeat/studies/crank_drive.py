@@ -125,7 +125,7 @@ def _sweep_evaluate(dyn, static):
 
 
 def _sweep_point():
-    from wingbeat.studies.sweep import PointProtocol
+    from wingbeat.studies.point import PointProtocol
 
     units = {"frequency": "Hz", "max_motor_torque": "N m", "max_motor_speed": "rad/s",
              "max_floquet_multiplier": "1"}  # fmt: skip

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from wingbeat.analysis.periodic import arrays_as_leaves
 from wingbeat.design.vehicle import ResolvedVehicle, build_system
 from wingbeat.studies.flapping_cycle import YAW, FlappingCycle, flapping_cycle
+from wingbeat.studies.steady import solve
 
 MODES = ("parity", "baseline")
 """The differential free (``parity``) and locked (``baseline``)."""
@@ -30,15 +31,17 @@ class DifferentialLockRun:
     ----------
     resolved : ResolvedVehicle
         The design the results were computed for.
-    labels : dict trial -> str
-        The variants' labels (``resolved.trials()``).
     cycles : dict trial -> dict mode -> FlappingCycle
         ``mode`` is ``"parity"`` (differential free) or ``"baseline"`` (locked).
     """
 
     resolved: ResolvedVehicle
-    labels: dict[str, str]
     cycles: dict[str, dict[str, FlappingCycle]]
+
+    @property
+    def labels(self) -> dict[str, str]:
+        """Trial -> its variant's label (``resolved.trials()``)."""
+        return {t.name: t.label for t in self.resolved.trials()}
 
     @property
     def success(self) -> bool:
@@ -63,8 +66,6 @@ def run_differential_lock(resolved: ResolvedVehicle, progress=None) -> Different
     progress : callable(str) or None
         Called before each solve (for a CLI status line).
     """
-    from wingbeat.studies.vehicle import solve
-
     say = progress or (lambda _msg: None)
     cycles: dict[str, dict[str, FlappingCycle]] = {}
     for trial in resolved.trials():
@@ -74,8 +75,7 @@ def run_differential_lock(resolved: ResolvedVehicle, progress=None) -> Different
             say(f"{trial.name} {mode}")
             model = arrays_as_leaves(system)
             cycles[trial.name][mode] = flapping_cycle(model, solve(model, r.design.solver))
-    labels = {t.name: t.label for t in resolved.trials()}
-    return DifferentialLockRun(resolved, labels, cycles)
+    return DifferentialLockRun(resolved, cycles)
 
 
 def yaw_reduction_pct(parity: FlappingCycle, baseline: FlappingCycle) -> float:

@@ -36,7 +36,7 @@ import os
 import re
 import shutil
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +44,7 @@ import xarray as xr
 
 from wingbeat.design.values import apply_values
 from wingbeat.errors import AssemblyError, DesignError, WingbeatError
+from wingbeat.studies.point import PointProtocol
 from wingbeat.units import convert, split_quantity, to_si
 
 __all__ = [
@@ -243,36 +244,6 @@ def parse_sample(text: str) -> SampleParameter:
 # ----------------------------------------------------------------------------------------
 # points
 # ----------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class PointProtocol:
-    """How a design is evaluated at a sweep point (chosen by :func:`wingbeat.studies.vehicle.sweep_point`).
-
-    Attributes
-    ----------
-    build : callable resolved -> model (periodically forced, with ``period``, unless
-        ``evaluate`` is given)
-    y_guess : callable model -> initial state
-    metrics : callable (model, ts, ys) -> dict name -> scalar (jittable, SI)
-    units : dict name -> unit string
-    solver : callable resolved -> dict of periodic_steady_state_batch keyword arguments
-    evaluate : callable (dynamic, static) -> (dict name -> (n,) array, ok (n,) bool), optional
-        A batched evaluation of the stacked models (:func:`stack_models`) that replaces
-        the forced-periodic solve, for models with their own orbit solver (autonomous
-        crank drives). ``y_guess``, ``metrics`` and ``solver`` are then unused, and the
-        sweep options ``transient_periods`` and ``warm_start`` do not apply.
-    failure : str
-        The reason recorded for a point whose ``ok`` is False (with ``evaluate``).
-    """
-
-    build: Callable
-    y_guess: Callable | None
-    metrics: Callable | None
-    units: dict
-    solver: Callable = field(default=lambda resolved: {})
-    evaluate: Callable | None = None
-    failure: str = "no steady state"
-
-
 def point_protocol(design: dict) -> PointProtocol:
     """The :class:`PointProtocol` of a parsed design table:
     :func:`wingbeat.studies.vehicle.sweep_point` of the validated nominal design (e.g.

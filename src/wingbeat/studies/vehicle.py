@@ -21,11 +21,10 @@ import numpy as np
 from wingbeat.analysis.periodic import (
     PeriodicSolution,
     arrays_as_leaves,
-    periodic_orbit,
-    periodic_steady_state,
 )
 from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.studies.flapping_cycle import FlappingCycle, flapping_cycle
+from wingbeat.studies.steady import solve
 
 __all__ = ["VehicleRun", "cycle_outputs", "run", "solve", "sweep_point"]
 
@@ -75,25 +74,6 @@ class VehicleRun:
         t = np.asarray(self.cycle.time)
         pa, pq = np.asarray(self.power["actuator"]), np.asarray(self.power["aero"])
         return float(abs(np.trapezoid(pa + pq, t)) / abs(np.trapezoid(pq, t)))
-
-
-def solve(system, solver) -> PeriodicSolution:
-    """The periodic steady state of a vehicle system with the design's ``[solver]`` settings."""
-    kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
-              rtol=solver.rtol, atol=solver.absolute_tolerance)  # fmt: skip
-    if system.autonomous:
-        guess = float(system.period_guess())
-        if not (np.isfinite(guess) and guess > 0):  # a stalled or reversed motor
-            n = len(system.state_names)
-            return PeriodicSolution(
-                period=float("nan"), time=np.full(1, np.nan), state=np.full((1, n), np.nan),
-                floquet_multipliers=np.full(n, np.nan), residual=float("nan"), success=False,
-                message="no forward-turning cycle: the actuator's no-load speed at this "
-                "supply is not positive", autonomous=True,
-            )  # fmt: skip
-        return periodic_orbit(system, system.initial_state(), guess,
-                              shift=jnp.asarray(system.shift), **kw)  # fmt: skip
-    return periodic_steady_state(system, system.initial_state(), **kw)
 
 
 @eqx.filter_jit
@@ -196,7 +176,7 @@ def _sweep_metrics(lag: bool):
 
 
 def _forced_sweep_point(lag: bool):
-    from wingbeat.studies.sweep import PointProtocol
+    from wingbeat.studies.point import PointProtocol
 
     units = {}
     for side in ("left", "right"):
