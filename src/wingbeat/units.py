@@ -7,6 +7,7 @@ float (or array) in radians.
 from __future__ import annotations
 
 import math
+import re
 from functools import lru_cache
 
 import pint
@@ -40,6 +41,79 @@ DIMENSIONS: dict[str, str] = {
     "power": "W",
     "dimensionless": "",
 }
+
+
+MAX_LENGTH = 200
+"""Longest quantity string accepted (characters); checked before pint sees it."""
+MAX_EXPONENT = 12
+"""Largest power (``m**3``, ``10**-6``) accepted: exponents are plain numbers up to this."""
+
+_TOKEN = re.compile(
+    r"\s+|(?P<number>(?:\d[\d_]*(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)|(?P<power>\*\*|\^)"
+    r"|(?P<name>[^\W\d]\w*)|(?P<op>[*/()+\-%°])"
+)
+
+
+def _check_expression(text: str) -> str | None:
+    """Why ``text`` is refused before pint evaluates it (None if it may be parsed).
+
+    Bounds the work pint does: at most :data:`MAX_LENGTH` characters, only numbers, unit
+    names, ``* / ( ) + - %`` and powers whose exponent is a plain number of magnitude at
+    most :data:`MAX_EXPONENT` (so ``"2**1024 V"`` and ``"10**10**10 m/s"`` are errors,
+    not an overflow or a hang).
+    """
+    if len(text) > MAX_LENGTH:
+        return f"longer than {MAX_LENGTH} characters"
+    tokens = []
+    pos = 0
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            return f"unexpected character {text[pos]!r} at position {pos}"
+        pos = m.end()
+        if m.lastgroup is not None:
+            tokens.append((m.lastgroup, m.group()))
+    for i, (kind, _) in enumerate(tokens):
+        if kind != "power":
+            continue
+        j = i + 1
+        if j < len(tokens) and tokens[j][1] in "+-":
+            j += 1
+        if j >= len(tokens) or tokens[j][0] != "number":
+            return "an exponent must be a plain number (write m**2, not m**(2))"
+        if float(tokens[j][1].replace("_", "")) > MAX_EXPONENT:
+            return f"exponent {tokens[j][1]} is larger than {MAX_EXPONENT}"
+        if j + 1 < len(tokens) and tokens[j + 1][0] == "power":
+            return "chained powers (a**b**c) are not allowed"
+    return None
+
+
+def _pint_quantity(text: str, key: str, allowed: str):
+    """``text`` as a pint quantity (or a plain number), bounded by :func:`_check_expression`;
+    every failure is a :class:`DesignError` naming ``key``."""
+    why = _check_expression(text)
+    if why is not None:
+        raise DesignError(key, _shown(text), f"cannot parse as a quantity: {why}", allowed)
+    try:
+        return registry().Quantity(text.strip())
+    except Exception as exc:  # pint raises several unrelated types
+        raise DesignError(
+            key, text, f"cannot parse as a quantity ({type(exc).__name__})", allowed
+        ) from None
+
+
+def _shown(text: str) -> str:
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _magnitude(q, unit: str | None, key: str, text: str) -> float:
+    """``q`` in ``unit`` (its own if None) as a float; too large to be a float is an error."""
+    try:
+        return float(q.magnitude if unit is None else q.to(unit).magnitude)
+    except OverflowError:
+        raise DesignError(
+            key, _shown(text), "value is too large", "expected a finite number"
+        ) from None
 
 
 @lru_cache(maxsize=1)
@@ -83,19 +157,14 @@ def parse_quantity(text: object, dimension: str, key: str) -> float:
             raise DesignError(key, text, "a bare number has no units", _allowed(dimension))
         value = float(text)
     elif isinstance(text, str):
-        try:
-            q = ureg.Quantity(text.strip())
-        except Exception as exc:  # pint raises several unrelated types
-            raise DesignError(
-                key, text, f"cannot parse as a quantity ({type(exc).__name__})", _allowed(dimension)
-            ) from None
+        q = _pint_quantity(text, key, _allowed(dimension))
         if not isinstance(q, pint.Quantity):
-            q = ureg.Quantity(float(q), "")
+            q = ureg.Quantity(_magnitude(ureg.Quantity(q), None, key, text), "")
         if dimension == "dimensionless" and q.dimensionless:
-            value = float(q.to("").magnitude)
+            value = _magnitude(q, "", key, text)
         else:
             try:
-                value = float(q.to(target).magnitude)
+                value = _magnitude(q, target, key, text)
             except pint.DimensionalityError:
                 raise DesignError(
                     key, text, f"wrong units: {q.units:~} is not a {dimension}", _allowed(dimension)
@@ -138,17 +207,11 @@ def split_quantity(text: object, key: str) -> tuple[float, str]:
     if isinstance(text, int | float):
         value, unit = float(text), ""
     else:
-        try:
-            q = registry().Quantity(str(text).strip())
-        except Exception as exc:  # pint raises several unrelated types
-            raise DesignError(
-                key, text, f"cannot parse as a quantity ({type(exc).__name__})",
-                'a number with units, e.g. "20 Hz"',
-            ) from None  # fmt: skip
+        q = _pint_quantity(str(text), key, 'a number with units, e.g. "20 Hz"')
         if not isinstance(q, pint.Quantity):
-            value, unit = float(q), ""
-        else:
-            value, unit = float(q.magnitude), f"{q.units:~C}" if not q.dimensionless else ""
+            q = registry().Quantity(q)
+        value = _magnitude(q, None, key, str(text))
+        unit = f"{q.units:~C}" if not q.dimensionless else ""
     if not math.isfinite(value):
         raise DesignError(key, text, "value is not finite", "expected a finite number")
     return value, unit

@@ -1,8 +1,17 @@
-"""The ``wingbeat`` command line: ``cases``, ``check``, ``run`` and ``calibrate``.
+"""The ``wingbeat`` command line: ``cases``, ``check``, ``run``, ``calibrate``, ``sweep``
+and ``plot``.
 
-Bad input (missing file, TOML syntax, unknown key, wrong unit, impossible
-geometry, non-finite value) prints one line on stderr and exits with code 2;
-nothing is written.
+One error boundary (:func:`main`):
+
+* bad input (missing file, TOML syntax, unknown key, wrong unit, impossible geometry,
+  non-finite value, an option or output path that cannot be used) prints one line on
+  stderr naming the key or option, its value and what is allowed, and exits with code 2;
+  paths are checked before any computation, so nothing is written;
+* a failure that is wingbeat's fault prints one line with the path of a log file that
+  holds the traceback (``$WINGBEAT_LOG_DIR``, default ``~/.cache/wingbeat/logs``) and
+  exits with code 1.
+
+No command prints a raw traceback.
 """
 
 from __future__ import annotations
@@ -29,9 +38,14 @@ _err = Console(stderr=True)
 _out = Console()
 
 
-def _fail(exc: Exception) -> typer.Exit:
+def _say_error(exc: Exception) -> None:
     msg = str(exc).replace("\n", " ")
     print(f"wingbeat: error: {msg}", file=sys.stderr)
+
+
+def _fail(exc: Exception) -> typer.Exit:
+    """Print the one-line input error and return the exit (code 2) to raise."""
+    _say_error(exc)
     return typer.Exit(code=2)
 
 
@@ -107,6 +121,10 @@ def run_cmd(
     from wingbeat.studies import vehicle as study
 
     out_dir = out if out is not None else Path("wingbeat-out") / name
+    try:
+        _check_output_folder(out_dir, "--out" if out is not None else "meta.name")
+    except WingbeatError as exc:
+        raise _fail(exc) from None
     with _err.status("running…") as status:
         run = study.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
         summary = report.summary(run)
@@ -329,6 +347,23 @@ def _print_summary(summary: dict, rows, out_dir: Path, n_files: int) -> None:
     _out.print(f"{n_files} files written to {out_dir}/")
 
 
+def _check_output_folder(folder: Path, key: str) -> None:
+    """Refuse, before any computation, an output folder that cannot be written: a path
+    that exists and is not a folder, or whose nearest existing parent is not a writable
+    folder (``key`` is the option or design key the folder came from)."""
+    if folder.exists() and not folder.is_dir():
+        raise DesignFileError(f"{key}: {folder} exists and is not a folder (choose a folder)")
+    parent = folder
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise DesignFileError(f"{key}: {parent} is not a folder, so {folder} cannot be made")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise DesignFileError(
+            f"{key}: {parent} is not writable, so {folder} cannot be written (choose another --out)"
+        )
+
+
 def _enable_compilation_cache() -> None:
     """Turn on JAX's persistent compilation cache for the commands that simulate (``run``,
     ``calibrate``, ``sweep``); ``--help``, ``cases``, ``check`` and ``plot`` do not import
@@ -347,9 +382,47 @@ def _enable_compilation_cache() -> None:
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
+def _crash_log(exc: BaseException) -> Path | None:
+    """Write the traceback of ``exc`` to a new log file; its path, or None if no log
+    folder is writable."""
+    import tempfile
+    import time
+    import traceback
+
+    text = "".join(traceback.format_exception(exc))
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    default = Path.home() / ".cache" / "wingbeat" / "logs"
+    for folder in (
+        Path(os.environ.get("WINGBEAT_LOG_DIR") or default),
+        Path(tempfile.gettempdir()),
+    ):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            path = folder / f"wingbeat-crash-{stamp}-{os.getpid()}.log"
+            path.write_text(f"wingbeat {' '.join(sys.argv[1:])}\n\n{text}")
+            return path
+        except OSError:
+            continue
+    return None
+
+
 def main() -> None:
-    """Console-script entry point."""
-    app()
+    """Console-script entry point: the CLI's error boundary (see the module docstring)."""
+    try:
+        app()
+    except WingbeatError as exc:  # bad input found outside a command's own check
+        _say_error(exc)
+        raise SystemExit(2) from None
+    except Exception as exc:  # wingbeat's fault: one line and a log, never a traceback
+        log = _crash_log(exc)
+        where = f"traceback in {log}" if log else "no log folder was writable"
+        msg = str(exc).replace("\n", " ")[:200]
+        print(
+            f"wingbeat: internal error: {type(exc).__name__}: {msg} "
+            f"(a bug in wingbeat, not in your input; {where})",
+            file=sys.stderr,
+        )
+        raise SystemExit(1) from None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,6 +9,7 @@ what is allowed; :func:`wingbeat.design.load.validate` adds the key path.
 from __future__ import annotations
 
 import math
+import re
 from typing import Annotated
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict
@@ -18,9 +19,16 @@ from wingbeat.units import DIMENSIONS, parse_quantity
 
 
 class Strict(BaseModel):
-    """Base of every design-file table: unknown keys are errors; instances are frozen."""
+    """Base of every design-file table: unknown keys are errors; instances are frozen.
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    Types are strict (pydantic's strict mode): a boolean is not a number, a string is not
+    a number and a number is not a boolean, so ``count = true`` or ``points = "2"`` is an
+    error rather than 1 or 2; no float field accepts NaN or infinity.
+    """
+
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, strict=True, allow_inf_nan=False
+    )
 
 
 def Quantity(dimension: str, gt: float | None = None, ge: float | None = None):
@@ -81,3 +89,22 @@ NonNegativeFloat = Annotated[float, BeforeValidator(_nonnegative_number)]
 
 FiniteFloat = Annotated[float, BeforeValidator(_finite_number)]
 """A plain (dimensionless) finite number (a number, not a string or a boolean)."""
+
+
+_SLUG = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+
+
+def _slug(value):
+    if not isinstance(value, str):
+        raise ValueError("expected a name (a string)")
+    if not _SLUG.fullmatch(value) or ".." in value:
+        raise ValueError(
+            "a name is 1-64 letters, digits, '-', '_' or '.', starting with a letter or digit "
+            "and without '..' (it names the output folder), e.g. \"my-wing_2\""
+        )
+    return value
+
+
+Slug = Annotated[str, BeforeValidator(_slug)]
+"""A file-system-safe name (``meta.name``, used for the output folder): 1-64 characters
+of ``A-Z a-z 0-9 - _ .``, first a letter or digit, no ``..``."""

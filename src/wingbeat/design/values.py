@@ -10,13 +10,17 @@ from __future__ import annotations
 import copy
 
 from wingbeat.errors import DesignError
-from wingbeat.units import split_quantity
 
 __all__ = ["apply_overrides", "apply_values"]
 
 
 def _format(value: float, unit: str):
-    return f"{float(value)!r} {unit}" if unit else float(value)
+    """``12.0, "V"`` -> ``"12.0 V"``; a bare number stays a number, an integral one an int
+    (so a swept count such as ``aerodynamics.strips`` is an integer, as in a file)."""
+    if unit:
+        return f"{float(value)!r} {unit}"
+    value = float(value)
+    return int(value) if value.is_integer() else value
 
 
 def apply_values(design: dict, keys, values, units) -> dict:
@@ -27,34 +31,33 @@ def apply_values(design: dict, keys, values, units) -> dict:
     """
     data = copy.deepcopy(design)
     for key, v, u in zip(keys, values, units, strict=True):
-        parts = key.split(".")
-        cur = data
-        for i, p in enumerate(parts[:-1]):
-            nxt = cur.get(p) if isinstance(cur, dict) else None
-            if nxt is None:
-                nxt = cur.setdefault(p, {}) if isinstance(cur, dict) else None
-            if not isinstance(nxt, dict):
-                raise DesignError(
-                    ".".join(parts[: i + 1]), nxt, "is not a table; cannot set " + key
-                )
-            cur = nxt
-        old = cur.get(parts[-1])
-        cur[parts[-1]] = [_format(v, u)] if isinstance(old, list) else _format(v, u)
+        _set(data, key, _format(v, u))
     return data
 
 
 def apply_overrides(design: dict, overrides: dict[str, object]) -> dict:
     """A copy of the design table with ``{"drive.voltage": "12 V", …}`` set at their keys.
 
-    Values are strings with units (or bare numbers for dimensionless keys), as in a file.
+    Values are written exactly as given — strings with units, bare numbers, booleans,
+    names — as in a file, and checked when the copy is validated.
     """
-    keys, values, units = [], [], []
-    for key, text in overrides.items():
-        if isinstance(text, str):
-            v, u = split_quantity(text, key)
-        else:
-            v, u = text, ""
-        keys.append(key)
-        values.append(v)
-        units.append(u)
-    return apply_values(design, keys, values, units)
+    data = copy.deepcopy(design)
+    for key, value in overrides.items():
+        _set(data, key, value)
+    return data
+
+
+def _set(data: dict, key: str, value) -> None:
+    """Write ``value`` at dotted ``key`` in ``data`` (in place), making missing tables; a
+    key naming a list gets the one-element list."""
+    parts = key.split(".")
+    cur = data
+    for i, p in enumerate(parts[:-1]):
+        nxt = cur.get(p)
+        if nxt is None:
+            nxt = cur.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise DesignError(".".join(parts[: i + 1]), nxt, "is not a table; cannot set " + key)
+        cur = nxt
+    old = cur.get(parts[-1])
+    cur[parts[-1]] = [value] if isinstance(old, list) and not isinstance(value, list) else value

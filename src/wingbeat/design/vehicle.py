@@ -30,7 +30,7 @@ from pydantic import Field
 
 from wingbeat.design.components import ACTUATORS, AERODYNAMICS, DRIVES, TRANSMISSIONS, WINGS, one_of
 from wingbeat.design.components.studies import Studies
-from wingbeat.design.fields import PositiveFloat, Quantity, Strict
+from wingbeat.design.fields import PositiveFloat, Quantity, Slug, Strict
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.dynamics.flapping import FlappingSystem
 from wingbeat.errors import DesignError, under
@@ -47,9 +47,10 @@ __all__ = [
 
 
 class Meta(Strict):
-    """``[meta]``: what the design is."""
+    """``[meta]``: what the design is. ``name`` names the output folder, so it is a
+    :data:`~wingbeat.design.fields.Slug`."""
 
-    name: str = "design"
+    name: Slug = "design"
     description: str = ""
 
 
@@ -88,7 +89,7 @@ class VariantTable(Strict):
     """
 
     label: str = ""
-    set: dict[str, str | float] = Field(default_factory=dict)
+    set: dict[str, str | bool | int | float] = Field(default_factory=dict)
 
 
 class VehicleDesign(Strict):

@@ -173,7 +173,7 @@ class GearTrain:
             raise DesignError(f"{k}.gears", gears, "a gear train needs gears", "at least two")
         known = f"one of {sorted(by_name)}"
         for role in ("input", "output"):
-            if getattr(self, role) not in by_name:
+            if not isinstance(getattr(self, role), str) or getattr(self, role) not in by_name:
                 raise DesignError(f"{k}.{role}", getattr(self, role), "unknown gear", known)
         if self.input == self.output:
             raise DesignError(
