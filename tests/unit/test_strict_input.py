@@ -180,3 +180,14 @@ def test_run_refuses_an_unusable_out_before_computing(monkeypatch, capsys, tmp_p
     assert io.out == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
     assert blocker.read_text() == "not a folder"
+
+
+def test_plot_refuses_an_out_that_is_a_file(monkeypatch, capsys, tmp_path):
+    blocker = tmp_path / "taken"
+    blocker.write_text("not a folder")
+    code, io = _main(monkeypatch, capsys, ["plot", str(tmp_path / "any.nc"), "--out", str(blocker)])
+    assert code == 2
+    assert (
+        io.err.strip()
+        == f"wingbeat: error: --out: {blocker} exists and is not a folder (choose a folder)"
+    )

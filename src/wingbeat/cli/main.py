@@ -167,11 +167,17 @@ def calibrate_cmd(
     mod = CASES[case].load_module()
     if not hasattr(mod, "calibrate"):
         raise _fail(DesignFileError(f"{case}: this case has no calibrated values"))
-    if write is not None and (write.exists() or not write.parent.is_dir()):
-        what = (
-            "exists (choose a new file)" if write.exists() else "is in a folder that does not exist"
-        )
-        raise _fail(DesignFileError(f"--write: {write} {what}"))
+    if write is not None:
+        if write.exists():
+            what = "exists (choose a new file)"
+        elif not write.parent.is_dir():
+            what = "is in a folder that does not exist"
+        elif not os.access(write.parent, os.W_OK | os.X_OK):
+            what = "is in a folder that is not writable"
+        else:
+            what = None
+        if what:
+            raise _fail(DesignFileError(f"--write: {write} {what}"))
     from wingbeat.studies.calibration import calibrated_design, calibrated_values
 
     with _err.status(f"{case}: calibrating {', '.join(k.key for k in mod.CALIBRATED)} (minutes)…"):
@@ -324,6 +330,7 @@ def plot_cmd(
     from wingbeat.reports.sweep import plot_sweep
 
     try:
+        _check_output_folder(out if out is not None else file.parent, "--out")
         written = plot_sweep(file, metrics=metric, out_dir=out)
     except WingbeatError as exc:
         raise _fail(exc) from None
