@@ -1,12 +1,20 @@
-"""Bad input through the real console script: exit 2, one line on stderr, nothing written."""
+"""Bad input through the CLI: exit 2, one line on stderr, nothing written.
+
+The many bad designs go through the CLI's ``main()`` in this process (the same error
+boundary as the console script, without starting Python and JAX for each file); the
+console script itself is tested by ``test_the_console_script_keeps_the_contract``.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from unittest import mock
 
 import pytest
 
@@ -136,8 +144,42 @@ BAD.update(
 )
 
 
-def _run(args, cwd):
+def _console(args, cwd):
     return subprocess.run([WINGBEAT, *args], cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+def _run(args, cwd):
+    """``wingbeat ARGS`` run by the CLI's ``main()`` in this process, in folder ``cwd``."""
+    from wingbeat.cli.main import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code = 0
+    with (
+        contextlib.chdir(cwd),
+        contextlib.redirect_stdout(out),
+        contextlib.redirect_stderr(err),
+        mock.patch.object(sys, "argv", ["wingbeat", *args]),
+    ):
+        try:
+            main()
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 1
+    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+
+
+def test_the_console_script_keeps_the_contract(tmp_path):
+    """The installed ``wingbeat`` script: a bad design is one line and exit 2, a valid
+    one is accepted, nothing is written by either."""
+    text, pattern = BAD["unknown_key"]
+    (tmp_path / "design.toml").write_text(text)
+    bad = _console(["run", "design.toml", "--out", "out"], tmp_path)
+    assert bad.returncode == 2, bad.stderr
+    assert re.search(pattern, bad.stderr) and len(bad.stderr.splitlines()) == 1, bad.stderr
+    assert bad.stdout == ""
+    good = _console(["check", "apparatus"], tmp_path)
+    assert good.returncode == 0, good.stderr
+    assert "valid design 'apparatus'" in good.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.toml"]
 
 
 @pytest.mark.parametrize("name", sorted(BAD))
