@@ -7,6 +7,11 @@ One small hybrid-actuator sweep (chunk 2) is compiled once and reused by every t
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
 import tomllib
 
 import jax.numpy as jnp
@@ -19,7 +24,14 @@ from wingbeat.cases import CASES
 from wingbeat.design.load import validate
 from wingbeat.design.values import apply_overrides
 from wingbeat.errors import DesignError
-from wingbeat.studies.sweep import SweepSpec, apply_values, parse_grid, parse_sample, run_sweep
+from wingbeat.studies.sweep import (
+    SweepSpec,
+    apply_values,
+    parse_grid,
+    parse_sample,
+    run_sweep,
+    swept_design,
+)
 
 DESIGN = tomllib.loads(CASES["hybrid-actuator"].design_path.read_text())
 CHUNK = 2
@@ -252,3 +264,131 @@ def test_structure_changing_key_is_refused(tmp_path):
     with pytest.raises(DesignError, match="structure"):
         run_sweep(design, spec, tmp_path / "s.nc")
     assert not (tmp_path / "s.nc.parts").exists()
+
+
+# -- storage integrity: manifest, checksums, overwrite, lock ------------------------------
+@pytest.fixture(scope="module")
+def one_chunk(tmp_path_factory):
+    """The parts folder of GRID interrupted after its first chunk (copied by each test)."""
+    out = tmp_path_factory.mktemp("parts") / "one.nc"
+    assert run_sweep(DESIGN, GRID, out, stop_after=1) is None
+    return out.parent / "one.nc.parts"
+
+
+def _parts_copy(one_chunk, tmp_path):
+    out = tmp_path / "r.nc"
+    parts = tmp_path / "r.nc.parts"
+    shutil.copytree(one_chunk, parts)
+    (chunk,) = parts.glob("chunk_*.npz")
+    return out, parts, chunk
+
+
+def _foreign(chunk):  # a valid .npz, but not the sweep's arrays
+    with open(chunk, "wb") as fh:
+        np.savez(fh, x=np.zeros(3))
+
+
+def _edited(chunk):  # the sweep's arrays with one value changed
+    with np.load(chunk) as z:
+        arrays = dict(z)
+    arrays["stroke_pp_left"][0] *= 1.01
+    with open(chunk, "wb") as fh:
+        np.savez(fh, **arrays)
+
+
+DAMAGE = {
+    "truncated": lambda f: f.write_bytes(f.read_bytes()[:100]),
+    "zero_byte": lambda f: f.write_bytes(b""),
+    "foreign_npz": _foreign,
+    "edited_values": _edited,
+}
+
+
+@pytest.mark.parametrize("damage", DAMAGE)
+def test_damaged_chunk_is_reported_and_recomputed(grid_result, one_chunk, tmp_path, damage):
+    out, parts, chunk = _parts_copy(one_chunk, tmp_path)
+    DAMAGE[damage](chunk)
+    (parts / "chunk_x.npz.tmp").write_bytes(b"half a chunk")  # an interrupted write
+    warned, seen = [], []
+    run_sweep(DESIGN, GRID, out, warn=warned.append, progress=lambda d, t: seen.append(d))
+    assert len(warned) == 1 and chunk.name in warned[0] and "\n" not in warned[0]
+    assert seen[0] == 0  # verified before anything was computed: nothing reused
+    _, full = grid_result
+    assert xr.load_dataset(out, engine="h5netcdf").identical(
+        xr.load_dataset(full, engine="h5netcdf")
+    )
+    assert not parts.exists() and not (tmp_path / "r.nc.lock").exists()
+
+
+def test_strict_resume_refuses_a_damaged_chunk(one_chunk, tmp_path):
+    out, parts, chunk = _parts_copy(one_chunk, tmp_path)
+    _edited(chunk)
+    before = sorted(p.name for p in parts.iterdir())
+    with pytest.raises(DesignError, match="--strict-resume.*checksum") as err:
+        run_sweep(DESIGN, GRID, out, strict=True)
+    assert chunk.name in str(err.value) and "\n" not in str(err.value)
+    assert sorted(p.name for p in parts.iterdir()) == before and not out.exists()
+
+
+def test_unreadable_manifest(grid_result, one_chunk, tmp_path):
+    """A corrupt sweep.json: strict refuses naming it; otherwise everything is recomputed."""
+    out, parts, _ = _parts_copy(one_chunk, tmp_path)
+    (parts / "sweep.json").write_text('{"fingerprint": ')
+    with pytest.raises(DesignError, match="sweep.json.*remove the folder"):
+        run_sweep(DESIGN, GRID, out, strict=True)
+    warned = []
+    run_sweep(DESIGN, GRID, out, warn=warned.append)
+    assert len(warned) == 1 and "sweep.json" in warned[0]
+    _, full = grid_result
+    assert xr.load_dataset(out, engine="h5netcdf").identical(
+        xr.load_dataset(full, engine="h5netcdf")
+    )
+
+
+ONE_POINT = _spec("drive.frequency=26 Hz:26 Hz:1", "transmission.delta2=75 um:75 um:1")
+
+
+def test_finished_result_is_replaced_only_with_overwrite(grid_result, tmp_path):
+    _, full = grid_result
+    out = tmp_path / "done.nc"
+    shutil.copy(full, out)
+    seen = []
+    again = run_sweep(DESIGN, GRID, out, progress=lambda d, t: seen.append(d))
+    assert seen == [] and again.identical(xr.load_dataset(full, engine="h5netcdf"))  # not rerun
+    with pytest.raises(DesignError, match="different sweep.*--overwrite"):
+        run_sweep(DESIGN, ONE_POINT, out)
+    junk = tmp_path / "junk.nc"
+    junk.write_text("my notes")
+    with pytest.raises(DesignError, match="not a wingbeat sweep result"):
+        run_sweep(DESIGN, ONE_POINT, junk)
+    assert junk.read_text() == "my notes" and not (tmp_path / "junk.nc.parts").exists()
+    ds = run_sweep(DESIGN, ONE_POINT, out, overwrite=True)
+    assert ds.sizes == {"drive.frequency": 1, "transmission.delta2": 1}
+    stored = xr.load_dataset(out, engine="h5netcdf").attrs["sweep_fingerprint"]
+    swept = swept_design(DESIGN)
+    assert stored == ONE_POINT.fingerprint(swept) != GRID.fingerprint(swept)
+
+
+def test_lock_refuses_a_second_writer_and_stale_locks_are_taken_over(tmp_path):
+    out = tmp_path / "l.nc"
+    lock = tmp_path / "l.nc.lock"
+    for pid, host in ((os.getpid(), socket.gethostname()), (1, "elsewhere")):  # alive / remote
+        lock.write_text(json.dumps({"pid": pid, "host": host, "time": 0}))
+        with pytest.raises(DesignError, match="another sweep is writing it.*l.nc.lock") as err:
+            run_sweep(DESIGN, GRID, out, stop_after=0)
+        assert "\n" not in str(err.value)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["l.nc.lock"]
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock.write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname(), "time": 0}))
+    assert run_sweep(DESIGN, GRID, out, stop_after=0) is None  # a crashed sweep's lock
+    assert not lock.exists() and (tmp_path / "l.nc.parts" / "sweep.json").is_file()
+
+
+@pytest.mark.parametrize("name, problem", [("d.nc", "is a directory"), ("x.csv", "end in .nc")])
+def test_bad_out_paths_are_refused_before_anything_runs(tmp_path, name, problem):
+    if name == "d.nc":
+        (tmp_path / name).mkdir()
+    with pytest.raises(DesignError, match=problem):
+        run_sweep(DESIGN, GRID, tmp_path / name)
+    assert [p.name for p in tmp_path.iterdir()] == (["d.nc"] if name == "d.nc" else [])

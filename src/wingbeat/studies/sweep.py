@@ -20,22 +20,45 @@ sweep goes on. Results are an :class:`xarray.Dataset` whose dimensions are the s
 keys (or ``sample``), with the metrics as variables and the design, the spec and the
 versions as attributes.
 
-:func:`run_sweep` writes each finished chunk to ``OUT.nc.parts/`` (atomically), so an
-interrupted sweep rerun with the same arguments continues where it stopped — no point
-lost or repeated — and assembles ``OUT.nc`` at the end. Chunks can be evaluated in
-this process or on a Dask cluster (``client``); the result is the same.
+Storage (:func:`run_sweep`). Each finished chunk is written to ``OUT.nc.parts/`` as an
+``.npz`` file (tmp file + ``os.replace``: a chunk is either there or not), and its
+SHA-256 is recorded in the sweep's manifest ``OUT.nc.parts/sweep.json`` (the sweep's
+fingerprint, the warm-start state and the chunks' checksums; also replaced atomically).
+An interrupted sweep rerun with the same arguments continues where it stopped — no
+point lost or repeated. Before anything is computed every stored chunk is verified: a
+chunk that is missing from the manifest, unreadable, empty, truncated, edited (checksum
+mismatch) or of the wrong arrays or shape is reported in one line (the ``warn``
+callback) and computed again; with ``strict`` the sweep refuses instead (a
+:class:`~wingbeat.errors.DesignError` naming the chunk file). An unreadable manifest
+makes every chunk unverifiable: all are computed again (``strict``: refused). Stray
+``.tmp`` files are removed.
+
+At the end ``OUT.nc`` is assembled (again via a tmp file) with the sweep's fingerprint as
+its ``sweep_fingerprint`` attribute. A finished ``OUT.nc`` — or any other file there —
+is never replaced by a different sweep without ``overwrite``; rerunning the identical
+finished sweep computes nothing and returns the stored result. A lock file
+``OUT.nc.lock`` (pid, host, time; created exclusively) keeps two sweeps from writing the
+same target at once; a lock left by a dead process on this host is taken over. The
+result path (``.nc``, not a directory, in a writable folder) is checked before anything
+is computed or written. Chunks can be evaluated in this process or on a Dask cluster
+(``client``); the result is the same.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import io
 import json
 import math
 import os
 import re
 import shutil
-from collections.abc import Callable
+import socket
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -52,6 +75,7 @@ __all__ = [
     "PointProtocol",
     "SampleParameter",
     "SweepSpec",
+    "check_out",
     "evaluate_chunk",
     "nominal_start",
     "parse_grid",
@@ -453,6 +477,9 @@ def run_sweep(
     client=None,
     progress: Callable | None = None,
     stop_after: int | None = None,
+    overwrite: bool = False,
+    strict: bool = False,
+    warn: Callable[[str], None] | None = None,
 ) -> xr.Dataset | None:
     """Run (or resume) a sweep and write ``out`` (netCDF).
 
@@ -462,54 +489,82 @@ def run_sweep(
         The parsed design table (TOML).
     spec : SweepSpec
     out : path
-        Result file. Finished chunks are kept in ``out + ".parts/"`` until the sweep is
-        complete; rerunning the same sweep continues from them.
+        Result file, ending in ``.nc``. Finished chunks are kept in ``out + ".parts/"``
+        (with their checksums in its ``sweep.json``) until the sweep is complete;
+        rerunning the same sweep verifies them and continues from them. ``out + ".lock"``
+        exists while the sweep runs.
     source : str
         Where the design came from (stored as an attribute).
     client : dask.distributed.Client, optional
         Evaluate chunks on this cluster instead of in this process.
     progress : callable(done_points, total_points), optional
+        First called once every check has passed and the stored chunks are verified,
+        before the first new chunk is computed.
     stop_after : int, optional
         Stop after this many new chunks (returns None): for tests of resumption.
+    overwrite : bool
+        Replace whatever ``out`` holds (another sweep's result, any other file, or the
+        same sweep's finished result: it is computed again) and discard partial results
+        of a different sweep in ``out.parts/``. Without it these are refused.
+    strict : bool
+        Refuse (DesignError naming the file) to resume from a stored chunk or manifest
+        that fails verification, instead of computing it again.
+    warn : callable(message), optional
+        Receives a one-line message for each stored chunk (or manifest) that failed
+        verification and is computed again; default :func:`warnings.warn`
+        (RuntimeWarning).
 
     Returns
     -------
     xarray.Dataset or None (stopped early)
+        If ``out`` already holds this very sweep's result (same fingerprint) and
+        ``overwrite`` is false, nothing is computed and that result is returned.
+
+    Raises
+    ------
+    DesignError
+        Before anything is computed or written: bad spec, bad ``out`` path (not ``.nc``,
+        a directory, folder not writable), ``out`` holding something else, another sweep
+        holding the lock, partial results of a different sweep, or (``strict``) a stored
+        chunk that fails verification.
     """
     design = swept_design(design)
     check_sweep(design, spec)
     out = Path(out)
-    parts = Path(str(out) + ".parts")
+    _check_path(out)
     fp = spec.fingerprint(design)
-    if parts.exists():
-        meta = parts / "sweep.json"
-        info = json.loads(meta.read_text()) if meta.is_file() else {}
-        if info.get("fingerprint") != fp:
-            raise DesignError(
-                "--out", str(out), f"{parts} holds partial results of a different sweep",
-                "remove that folder or choose another --out",
-            )  # fmt: skip
-    else:
-        info = {"fingerprint": fp}
-        if spec.warm_start:  # before anything is written: a failure leaves no output
-            info["warm_start"] = nominal_start(design, spec)
-        parts.mkdir(parents=True)
-        (parts / "sweep.json").write_text(json.dumps(info))
+    say_warn = warn or (lambda msg: warnings.warn(msg, RuntimeWarning, stacklevel=3))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(out):
+        if _finished(out, fp, overwrite):
+            return xr.load_dataset(out, engine="h5netcdf")
+        parts = _parts_dir(out)
+        info = _resume(design, spec, parts, fp, overwrite, strict, say_warn)
+        return _compute(design, spec, out, parts, info, source, client, progress, stop_after)
+
+
+def _compute(design, spec, out, parts, info, source, client, progress, stop_after):
     # solved once and kept with the parts, so a resumed sweep starts from the same state
     y_start = info.get("warm_start") if spec.warm_start else None
     chunks = _chunks(spec)
-    todo = [c for c in chunks if not (parts / _part_name(c)).is_file()]
+    todo = [c for c in chunks if _part_name(c) not in info["chunks"]]
     done_pts = spec.n_points - sum(b - a for a, b in todo)
     say = progress or (lambda done, total: None)
     say(done_pts, spec.n_points)
     new = 0
 
     def store(c, res):
-        tmp = parts / (_part_name(c) + ".tmp")
         arrays = {k: np.asarray(v, dtype=str if k == "reason" else None) for k, v in res.items()}
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, parts / _part_name(c))  # atomic: a chunk is either there or not
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        data = buf.getvalue()
+        name = _part_name(c)
+        tmp = parts / (name + ".tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, parts / name)  # atomic: a chunk is either there or not
+        # recorded after the chunk: a chunk missing from the manifest is recomputed
+        info["chunks"][name] = hashlib.sha256(data).hexdigest()
+        _write_manifest(parts, info)
 
     if client is None:
         for c in todo:
@@ -537,15 +592,242 @@ def run_sweep(
                     f.cancel()
                 return None
     ds = _assemble(design, spec, parts, chunks, source)
+    ds.attrs["sweep_fingerprint"] = info["fingerprint"]
     tmp = out.with_name(out.name + ".tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, out)
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
     shutil.rmtree(parts, ignore_errors=True)
     return ds
 
 
 def _part_name(c) -> str:
     return f"chunk_{c[0]:09d}_{c[1]:09d}.npz"
+
+
+def _parts_dir(out: Path) -> Path:
+    return Path(str(out) + ".parts")
+
+
+_MANIFEST = "sweep.json"
+_REPLACE = "choose another --out, or --overwrite to replace it"
+
+
+def check_out(design: dict, spec: SweepSpec, out: str | Path, overwrite: bool = False) -> bool:
+    """Check the result path of a sweep before anything runs (raises DesignError).
+
+    ``out`` must end in ``.nc`` and not be a directory, and the nearest existing folder
+    above it must be writable. An existing ``out`` must be this sweep's finished result
+    (returns True: rerunning computes nothing), unless ``overwrite`` (returns False).
+    Nothing is written. :func:`run_sweep` makes the same checks (under its lock).
+    """
+    out = Path(out)
+    _check_path(out)
+    return _finished(out, spec.fingerprint(swept_design(design)), overwrite)
+
+
+def _check_path(out: Path) -> None:
+    if out.suffix != ".nc":
+        raise DesignError("--out", str(out), "must end in .nc", "e.g. map.nc")
+    if out.is_dir():
+        raise DesignError("--out", str(out), "is a directory", "give a file name ending in .nc")
+    parts = _parts_dir(out)
+    if parts.exists() and not parts.is_dir():
+        raise DesignError("--out", str(out), f"{parts} exists and is not a folder",
+                          "remove it or choose another --out")  # fmt: skip
+    folder = out.parent
+    while not folder.exists() and folder != folder.parent:  # the folders to create
+        folder = folder.parent
+    if not folder.is_dir():
+        raise DesignError("--out", str(out), f"{folder} is not a folder", "choose another --out")
+    for d in (folder, parts):
+        if d.is_dir() and not os.access(d, os.W_OK | os.X_OK):
+            raise DesignError("--out", str(out), f"the folder {d} is not writable",
+                              "choose another --out")  # fmt: skip
+
+
+def _finished(out: Path, fp: str, overwrite: bool) -> bool:
+    """True if ``out`` holds the result of the sweep with fingerprint ``fp``."""
+    if overwrite or not out.exists():
+        return False
+    found = _result_fingerprint(out)
+    if found is None:
+        raise DesignError("--out", str(out), "exists and is not a wingbeat sweep result", _REPLACE)
+    if found != fp:
+        raise DesignError("--out", str(out), "holds the result of a different sweep", _REPLACE)
+    return True
+
+
+def _result_fingerprint(path: Path) -> str | None:
+    """The ``sweep_fingerprint`` of a sweep result; "" for a sweep result without one
+    (an older wingbeat's); None if the file is not a sweep result."""
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            attrs = dict(ds.attrs)
+    except Exception:  # not netCDF, unreadable, ...: not a sweep result
+        return None
+    if "sweep_spec_json" not in attrs:
+        return None
+    return str(attrs.get("sweep_fingerprint", ""))
+
+
+def _write_manifest(parts: Path, info: dict) -> None:
+    tmp = parts / (_MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(info))
+    os.replace(tmp, parts / _MANIFEST)
+
+
+def _read_manifest(parts: Path) -> dict | None:
+    """The parsed manifest, or None if it is missing, unreadable or malformed."""
+    try:
+        info = json.loads((parts / _MANIFEST).read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    if not isinstance(info, dict) or not isinstance(info.get("fingerprint"), str):
+        return None
+    chunks = info.setdefault("chunks", {})  # none recorded: every chunk is unverified
+    if not isinstance(chunks, dict) or not all(isinstance(v, str) for v in chunks.values()):
+        return None
+    return info
+
+
+def _resume(design, spec, parts: Path, fp, overwrite, strict, warn) -> dict:
+    """The manifest to continue from, with only the stored chunks that pass verification
+    (the others removed, after one ``warn`` line each); a fresh one if there is none."""
+    if parts.is_dir():
+        info = _read_manifest(parts)
+        if info is None:
+            if strict:
+                raise DesignError("--strict-resume", str(parts / _MANIFEST),
+                                  "the sweep's manifest is missing or unreadable, so its "
+                                  "chunks cannot be verified", f"remove the folder {parts}")  # fmt: skip
+            warn(f"{parts / _MANIFEST}: missing or unreadable; every chunk is computed again")
+            shutil.rmtree(parts)
+        elif info["fingerprint"] != fp:
+            if not overwrite:
+                raise DesignError(
+                    "--out", str(parts.with_suffix("")), f"{parts} holds partial results of a "
+                    "different sweep", "remove that folder, choose another --out, or --overwrite",
+                )  # fmt: skip
+            warn(f"{parts}: partial results of a different sweep discarded (--overwrite)")
+            shutil.rmtree(parts)
+        else:
+            _verify(spec, design, parts, info, strict, warn)
+            _write_manifest(parts, info)
+            return info
+    info = {"fingerprint": fp, "chunks": {}}
+    if spec.warm_start:  # before anything is written: a failure leaves no output
+        info["warm_start"] = nominal_start(design, spec)
+    parts.mkdir(parents=True)
+    _write_manifest(parts, info)
+    return info
+
+
+def _verify(spec, design, parts: Path, info: dict, strict: bool, warn) -> None:
+    """Check every file in ``parts`` against the manifest ``info`` (modified in place)."""
+    expected = {_part_name(c): c for c in _chunks(spec)}
+    names = {*(spec.metrics or point_protocol(design).units), "success", "reason"}
+    bad = []
+    for f in sorted(parts.iterdir()):
+        if f.name == _MANIFEST:
+            continue
+        if f.name.endswith(".tmp"):  # an interrupted write: never a finished chunk
+            f.unlink()
+            continue
+        if f.name in expected:
+            problem = _chunk_problem(f, expected[f.name], names, info["chunks"].get(f.name))
+        else:
+            problem = "not a chunk of this sweep"
+        if problem is not None:
+            bad.append((f, problem))
+    if strict and bad:
+        f, problem = bad[0]
+        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+        raise DesignError("--strict-resume", str(f), f"stored chunk is {problem}{more}",
+                          "remove it to compute it again, or resume without --strict-resume")  # fmt: skip
+    for f, problem in bad:
+        warn(f"{f}: {problem}; computed again")
+        _remove(f)
+    present = {f.name for f in parts.iterdir()}
+    info["chunks"] = {k: v for k, v in info["chunks"].items() if k in expected and k in present}
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink()
+
+
+def _chunk_problem(path: Path, c, names: set, digest: str | None) -> str | None:
+    """Why the stored chunk ``c`` at ``path`` cannot be used (None if it can)."""
+    if digest is None:
+        return "not recorded in the manifest"
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        return f"unreadable ({err.strerror or err})"
+    if not data:
+        return "empty (0 bytes)"
+    if hashlib.sha256(data).hexdigest() != digest:
+        return "not the chunk that was stored (checksum mismatch: truncated or modified)"
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except Exception:  # any failure to parse: the same verdict
+        return "not a readable .npz file"
+    if set(arrays) != names:
+        return "missing arrays or holding others"
+    if any(a.shape != (c[1] - c[0],) for a in arrays.values()):
+        return "of the wrong shape"
+    return None
+
+
+@contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """Hold ``out + ".lock"`` (created exclusively; JSON pid, host, time) while the body
+    runs. A lock held by a live process, by another host, or unreadable is refused; one
+    left by a dead process on this host is stale and taken over."""
+    lock = Path(str(out) + ".lock")
+    for attempt in (1, 2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            break
+        except FileExistsError:
+            try:
+                text = lock.read_text()
+                holder = json.loads(text)
+                pid, host = int(holder["pid"]), str(holder["host"])
+            except (OSError, ValueError, KeyError, TypeError):
+                text = pid = host = None
+            if attempt == 1 and host == socket.gethostname() and not _pid_alive(pid):
+                with suppress(OSError):
+                    if lock.read_text() == text:  # still the stale one
+                        lock.unlink()
+                continue
+            who = f"pid {pid} on {host}" if pid is not None else "unreadable lock"
+            raise DesignError(
+                "--out", str(out), f"another sweep is writing it ({lock}: {who})",
+                "wait for it to finish; remove the lock file if no sweep is running",
+            ) from None  # fmt: skip
+    with os.fdopen(fd, "w") as fh:
+        json.dump({"pid": os.getpid(), "host": socket.gethostname(), "time": time.time()}, fh)
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
 
 
 def _assemble(design, spec: SweepSpec, parts: Path, chunks, source) -> xr.Dataset:
