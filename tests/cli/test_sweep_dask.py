@@ -4,6 +4,7 @@ exits 2 with one line and writes nothing; ``wingbeat plot`` draws the result."""
 
 from __future__ import annotations
 
+import os
 import socket
 import subprocess
 import sys
@@ -129,3 +130,44 @@ def test_plot_rejects_a_non_sweep_file(tmp_path):
     f.write_text("not netcdf")
     p = subprocess.run([*WINGBEAT, "plot", str(f)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and "not a netCDF file" in p.stderr
+
+
+def _one_line_exit_2(p, key):
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()  # no progress line, no traceback
+    assert len(lines) == 1 and key in lines[0] and "Traceback" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("case", ["directory", "not_a_sweep", "read_only", "scheduler"])
+def test_bad_out_or_scheduler_exits_2_before_computing(tmp_path, case):
+    """--out a directory, a file that is not a sweep result, a folder that cannot be
+    written, or a scheduler that does not answer: one line, exit 2, nothing written."""
+    out, args, key = tmp_path / "r.nc", [], "--out"
+    if case == "directory":
+        out.mkdir()
+    elif case == "not_a_sweep":
+        out.write_text("my notes")
+    elif case == "read_only":
+        if os.geteuid() == 0:
+            pytest.skip("root ignores folder permissions")
+        tmp_path.chmod(0o555)
+    else:
+        args, key = ["--scheduler", "tcp://127.0.0.1:1"], "--scheduler"
+    before = sorted(tmp_path.iterdir())
+    try:
+        _one_line_exit_2(_sweep("--out", str(out), *args, cwd=tmp_path), key)
+        assert sorted(tmp_path.iterdir()) == before
+    finally:
+        tmp_path.chmod(0o755)
+    if case == "not_a_sweep":
+        assert out.read_text() == "my notes"
+
+
+def test_malformed_scheduler_address_is_one_design_error():
+    from wingbeat.cli.main import _sweep_scheduler
+    from wingbeat.errors import DesignError
+
+    for address in ("bogus:address:x", "udp://127.0.0.1:1"):
+        with pytest.raises(DesignError, match="--scheduler: cannot connect") as err:
+            _sweep_scheduler(address)
+        assert "\n" not in str(err.value)

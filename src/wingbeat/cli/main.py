@@ -215,8 +215,29 @@ def sweep_cmd(
             "(Monte Carlo around a design; pair with a short --transient).",
         ),
     ] = False,
+    overwrite: Annotated[
+        bool,
+        typer.Option(
+            "--overwrite",
+            help="Replace what --out holds (another sweep's result or any other file) and "
+            "discard partial results of a different sweep.",
+        ),
+    ] = False,
+    strict_resume: Annotated[
+        bool,
+        typer.Option(
+            "--strict-resume",
+            help="Refuse to resume from a stored chunk that fails verification "
+            "(default: warn and compute it again).",
+        ),
+    ] = False,
 ) -> None:
-    """Sweep design-file keys over a grid or random samples; resumable (rerun to continue)."""
+    """Sweep design-file keys over a grid or random samples; resumable (rerun to continue).
+
+    Every check (input, --out, --scheduler) is made before anything is computed: a
+    failure is one line on stderr, exit 2, nothing written. Rerunning a finished sweep
+    reports its result without computing.
+    """
     from wingbeat.toml_file import read_toml
 
     try:
@@ -227,6 +248,7 @@ def sweep_cmd(
         _enable_compilation_cache()
         from wingbeat.studies.sweep import (
             SweepSpec,
+            check_out,
             check_sweep,
             parse_grid,
             parse_sample,
@@ -247,39 +269,27 @@ def sweep_cmd(
             transient_periods=transient,
             warm_start=warm_start,
         )
+        finished = check_out(design, spec, out, overwrite)
         check_sweep(design, spec)
-        if out.suffix != ".nc":
-            raise DesignFileError(f"--out: {out} must end in .nc")
     except WingbeatError as exc:
         raise _fail(exc) from None
 
-    from rich.progress import (
-        BarColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    from contextlib import ExitStack
 
     client = cluster = None
     try:
-        if workers is not None or scheduler is not None:
-            from distributed import Client, LocalCluster
+        with ExitStack() as stack:
+            if scheduler is not None and not finished:
+                client = _sweep_scheduler(scheduler)
+            elif workers is not None and not finished:
+                from distributed import Client, LocalCluster
 
-            if scheduler is not None:
-                client = Client(scheduler)
-            else:
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
                 client = Client(cluster)
-        columns = (
-            TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total} points"),
-            TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
-        )  # fmt: skip
-        with Progress(*columns, console=_err) as bar:
-            task = bar.add_task("sweep", total=spec.n_points)
             ds = run_sweep(
-                design, spec, out, source=str(path), client=client,
-                progress=lambda done, total: bar.update(task, completed=done),
+                design, spec, out, source=str(path), client=client, overwrite=overwrite,
+                strict=strict_resume, progress=_sweep_progress(stack),
+                warn=lambda msg: print(f"wingbeat: warning: {msg}", file=sys.stderr),
             )  # fmt: skip
     except WingbeatError as exc:
         raise _fail(exc) from None
@@ -289,7 +299,53 @@ def sweep_cmd(
         if cluster is not None:
             cluster.close()
     failed = int(ds.attrs["failed_points"])
-    print(f"{out}: {spec.n_points} points, {failed} failed, dims {dict(ds.sizes)}")
+    done = " (already complete: nothing computed; --overwrite recomputes it)" if finished else ""
+    print(f"{out}: {spec.n_points} points, {failed} failed, dims {dict(ds.sizes)}{done}")
+
+
+_SCHEDULER_TIMEOUT = "5s"
+
+
+def _sweep_scheduler(address: str):
+    """A Dask client of the scheduler at ``address``, connected within a short timeout
+    (DesignError at ``--scheduler`` if the address is malformed or nothing answers)."""
+    from distributed import Client
+
+    from wingbeat.errors import DesignError
+
+    try:
+        return Client(address, timeout=_SCHEDULER_TIMEOUT)
+    except Exception as exc:  # malformed (ValueError, TypeError) or unreachable (OSError)
+        why = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DesignError("--scheduler", address, f"cannot connect to a Dask scheduler ({why})",
+                          "the address of a running scheduler, e.g. tcp://HOST:8786") from None  # fmt: skip
+
+
+def _sweep_progress(stack):
+    """A sweep progress callback whose bar (on stderr, entered on the ExitStack ``stack``)
+    starts at its first call, once every check has passed: an error raised before that
+    has no progress line above it."""
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bar: list = []
+
+    def progress(done: int, total: int) -> None:
+        if not bar:
+            columns = (
+                TextColumn("sweep"), BarColumn(), TextColumn("{task.completed}/{task.total} points"),
+                TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
+            )  # fmt: skip
+            p = stack.enter_context(Progress(*columns, console=_err))
+            bar.extend([p, p.add_task("sweep", total=total)])
+        bar[0].update(bar[1], completed=done)
+
+    return progress
 
 
 @app.command("plot")
