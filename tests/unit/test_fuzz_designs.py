@@ -4,10 +4,12 @@
 
 The mutations are tests/unit/design_fuzzing.py's, shared with the long-running fuzzer
 ``benchmarks/fuzz_designs.py`` (which runs thousands of files in a worker process with a
-timeout and groups the failures). Here hypothesis draws the random choices, so a failure
-shrinks to a small mutation. Exponent towers (``"10**10**10 m/s"``) are left out of the
-in-process examples (they take minutes today, see ``SLOW_KINDS``); one test checks them
-in a subprocess with a timeout.
+timeout and groups the failures). Here hypothesis draws the random choices, without
+shrinking to stay bounded (a failure's message names its mutation). Exponent towers
+(``"10**10**10 m/s"``) and strings of thousands of characters are left out of the
+in-process examples (minutes or seconds per file today, see ``SLOW_KINDS``); one test
+checks towers in a subprocess with a timeout. ``FOUND`` holds one edit per traceback
+class the benchmark found (benchmarks/fuzz_findings.md), which random examples may miss.
 """
 
 from __future__ import annotations
@@ -119,3 +121,24 @@ def test_exponent_towers_fail_fast(tmp_path):
         subprocess.run([sys.executable, "-c", code, *map(str, files)], check=True, timeout=15)
     except subprocess.TimeoutExpired:
         pytest.fail("an exponent tower took more than 15 s to reject")
+
+
+APPARATUS = DESIGNS["apparatus"]
+FOUND = {
+    # the classes benchmarks/fuzz_designs.py found (benchmarks/fuzz_findings.md), one edit each
+    "deep-table-repr": APPARATUS + "[" + ".".join(["a"] * 1000) + "]\nx = 1\n",
+    "int-beyond-float": DESIGNS["drag_parity"].replace(
+        "rotational_damping = 5.0", f"rotational_damping = {2**1024}", 1
+    ),
+    "digits-beyond-float": APPARATUS.replace('voltage = "24 V"', f'voltage = "1{"0" * 400} V"', 1),
+    "gear-name-not-a-string": APPARATUS.replace(
+        'input = "motor_spur"', 'input = ["motor_spur"]', 1
+    ),
+}
+
+
+@pytest.mark.xfail(strict=False, reason=WIP)
+@pytest.mark.parametrize("name", sorted(FOUND))
+def test_found_classes_give_input_errors(tmp_path, name):
+    assert FOUND[name] not in DESIGNS.values()  # the edit applied
+    _check(tmp_path, FOUND[name].encode(), name)
