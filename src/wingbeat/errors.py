@@ -6,8 +6,13 @@ standard library can still catch them.
 
 from __future__ import annotations
 
+import reprlib
 from collections.abc import Iterator
 from contextlib import contextmanager
+
+_REPR = reprlib.Repr()  # (keyword arguments only from Python 3.12)
+_REPR.maxlevel, _REPR.maxdict, _REPR.maxlist, _REPR.maxtuple = 3, 6, 6, 6
+_REPR.maxstring = _REPR.maxother = 80
 
 
 class WingbeatError(ValueError):
@@ -26,9 +31,18 @@ class DesignError(WingbeatError):
         self.value = value
         self.problem = problem
         self.allowed = allowed
-        msg = f"{key}: {problem} (got {value!r}"
+        msg = f"{key}: {problem} (got {shown(value)}"
         msg += f"; {allowed})" if allowed else ")"
         super().__init__(msg)
+
+
+def shown(value: object) -> str:
+    """``repr(value)`` cut to a readable length (long strings, deep or long tables): an
+    error message stays one short line whatever the file holds."""
+    try:
+        return _REPR.repr(value)
+    except RecursionError:
+        return "<nested too deeply to show>"
 
 
 class ParameterError(DesignError):

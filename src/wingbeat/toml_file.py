@@ -3,6 +3,7 @@ syntax error before anything heavy is imported)."""
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,14 @@ __all__ = ["read_toml"]
 
 MAX_BYTES = 1_000_000
 """Largest design file read [bytes]: design files are a few kB; anything this big is not one."""
+
+MAX_KEY_PARTS = 64
+"""Most parts of one dotted key (``a.b.c`` has 3) read: the TOML parser's time and memory
+grow with the square of a dotted key's length (20,000 parts: 1.6 GB), so longer ones are
+refused before it runs."""
+
+_PART = r"(?:(?<![A-Za-z0-9_-])[A-Za-z0-9_-]++|\"[^\"\n]*+\"|'[^'\n]*+')"
+_LONG_KEY = re.compile(rf"(?:{_PART}[ \t]*+\.[ \t]*+){{{MAX_KEY_PARTS},}}")
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -44,6 +53,13 @@ def read_toml(path: str | Path) -> dict[str, Any]:
             f"{p}: not UTF-8 text (byte {exc.start}: {raw[exc.start : exc.start + 1]!r}); "
             "save the file as UTF-8"
         ) from None
+    long_key = _LONG_KEY.search(text)
+    if long_key is not None:
+        line = text.count("\n", 0, long_key.start()) + 1
+        raise DesignFileError(
+            f"{p}: line {line}: a dotted key of more than {MAX_KEY_PARTS} parts "
+            "(design files nest a few tables deep)"
+        )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -195,10 +195,6 @@ VALUE_KINDS = ("bool", "int", "float", "string", "list", "table", "datetime", "n
                "negative", "zero", "huge", "tower", "long", "units", "other", "empty",
                "unicode", "pathlike")  # fmt: skip
 """The families of replacement values (:func:`replacement`)."""
-SLOW_KINDS = ("tower", "long")
-"""Families that take seconds to minutes per file today (exponent towers: pint raises the
-integers to their powers; strings of 20,000+ characters: pint's parsing is quadratic,
-13 s for 40,000); the in-process fuzz test leaves them out."""
 
 
 def replacement(rng: random.Random, kind: str, old: Any, data: dict, path: Path_) -> Any:

@@ -5,23 +5,18 @@
 The mutations are tests/unit/design_fuzzing.py's, shared with the long-running fuzzer
 ``benchmarks/fuzz_designs.py`` (which runs thousands of files in a worker process with a
 timeout and groups the failures). Here hypothesis draws the random choices, without
-shrinking to stay bounded (a failure's message names its mutation). Exponent towers
-(``"10**10**10 m/s"``) and strings of thousands of characters are left out of the
-in-process examples (minutes or seconds per file today, see ``SLOW_KINDS``); one test
-checks towers in a subprocess with a timeout. ``FOUND`` holds one edit per traceback
-class the benchmark found (benchmarks/fuzz_findings.md), which random examples may miss.
+shrinking to stay bounded (a failure's message names its mutation). ``FOUND`` holds one
+edit per traceback or hang class the benchmark found (benchmarks/fuzz_findings.md), which
+random examples may miss; each must now be a one-line input error within a second.
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import textwrap
+import time
 from pathlib import Path
 
 import pytest
 from design_fuzzing import (
-    SLOW_KINDS,
     VALUE_KINDS,
     bundled_designs,
     byte_mutant,
@@ -36,11 +31,6 @@ from wingbeat.errors import WingbeatError
 from wingbeat.toml_file import read_toml
 
 DESIGNS = bundled_designs()
-FAST_KINDS = tuple(k for k in VALUE_KINDS if k not in SLOW_KINDS)
-SHALLOW = (50, 500, 2000)
-"""Nesting depths of the in-process examples: 100,000 levels take minutes and many GB
-today (the benchmark's worker, under a memory limit, tries them)."""
-WIP = "fixed in issue 19 work in progress"
 
 FUZZ = settings(
     max_examples=150,
@@ -80,48 +70,18 @@ MUTATION = {
 """Which design, the random choices of the mutation functions, how many mutations."""
 
 
-@pytest.mark.xfail(strict=False, reason=WIP)
 @settings(FUZZ, max_examples=300)
 @given(**MUTATION)
 def test_key_mutations_give_input_errors(tmp_path_factory, base, rnd, n):
-    m = key_mutant(rnd, base, DESIGNS[base], n, FAST_KINDS)
+    m = key_mutant(rnd, base, DESIGNS[base], n, VALUE_KINDS)
     _check(tmp_path_factory.mktemp("fuzz"), m.content, f"{base}: {m.detail}")
 
 
-@pytest.mark.xfail(strict=False, reason=WIP)
 @FUZZ
 @given(**MUTATION)
 def test_byte_mutations_give_input_errors(tmp_path_factory, base, rnd, n):
-    m = byte_mutant(rnd, base, DESIGNS[base], n, SHALLOW)
+    m = byte_mutant(rnd, base, DESIGNS[base], n)
     _check(tmp_path_factory.mktemp("fuzz"), m.content, f"{base}: {m.detail}")
-
-
-@pytest.mark.xfail(strict=False, reason=WIP)
-def test_exponent_towers_fail_fast(tmp_path):
-    """``"10**10**10 m/s"`` is an input error within seconds (not minutes of integer
-    arithmetic): run in a subprocess, so a hang is a failure and not a stuck suite."""
-    files = []
-    for i, tower in enumerate(["10**10**10 m/s", "9**9**9 V", "10**(10**10) mm"]):
-        text = DESIGNS["apparatus"].replace('voltage = "24 V"', f'voltage = "{tower}"', 1)
-        files.append(tmp_path / f"tower{i}.toml")
-        files[-1].write_text(text)
-    code = textwrap.dedent(
-        """
-        import sys
-        from wingbeat.design.load import validate
-        from wingbeat.errors import WingbeatError
-        from wingbeat.toml_file import read_toml
-        for f in sys.argv[1:]:
-            try:
-                validate(read_toml(f), source=f)
-            except WingbeatError as exc:
-                assert "\\n" not in str(exc)
-        """
-    )
-    try:
-        subprocess.run([sys.executable, "-c", code, *map(str, files)], check=True, timeout=15)
-    except subprocess.TimeoutExpired:
-        pytest.fail("an exponent tower took more than 15 s to reject")
 
 
 APPARATUS = DESIGNS["apparatus"]
@@ -135,11 +95,24 @@ FOUND = {
     "gear-name-not-a-string": APPARATUS.replace(
         'input = "motor_spur"', 'input = ["motor_spur"]', 1
     ),
+    "exponent-tower": APPARATUS.replace('voltage = "24 V"', 'voltage = "10**10**10 V"', 1),
+    "parenthesised-tower": APPARATUS.replace('voltage = "24 V"', 'voltage = "10**(10**10) V"', 1),
+    "long-quantity": APPARATUS.replace('voltage = "24 V"', f'voltage = "{"1e" * 20000}1 V"', 1),
+    "long-dotted-key": APPARATUS + ".".join(["a"] * 100_000) + " = 1\n",
+    "blank-key": APPARATUS.replace('voltage = "24 V"', 'voltage = "24 V"\n" " = "1 V"', 1),
 }
 
 
-@pytest.mark.xfail(strict=False, reason=WIP)
 @pytest.mark.parametrize("name", sorted(FOUND))
 def test_found_classes_give_input_errors(tmp_path, name):
     assert FOUND[name] not in DESIGNS.values()  # the edit applied
+    start = time.perf_counter()
     _check(tmp_path, FOUND[name].encode(), name)
+    assert time.perf_counter() - start < 1.0, name
+
+
+def test_a_blank_key_is_named_as_the_file_spells_it(tmp_path):
+    f = tmp_path / "design.toml"
+    f.write_text(FOUND["blank-key"])
+    with pytest.raises(WingbeatError, match=r'^drive\." ": unknown key \(got \'1 V\''):
+        validate(read_toml(f))

@@ -61,9 +61,13 @@ def Quantity(dimension: str, gt: float | None = None, ge: float | None = None):
 def _finite_number(value):
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ValueError("expected a number")
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the largest float
+        raise ValueError("is too large (beyond the largest floating-point number)") from None
     if not math.isfinite(value):
         raise ValueError("must be finite")
-    return float(value)
+    return value
 
 
 def _positive_number(value):

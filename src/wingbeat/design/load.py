@@ -11,6 +11,8 @@ raises :class:`~wingbeat.errors.DesignError` (key path, value, what is allowed),
 from __future__ import annotations
 
 import dataclasses
+import json
+import re
 import typing
 from pathlib import Path
 from typing import Any
@@ -23,6 +25,8 @@ from wingbeat.design.values import apply_overrides
 from wingbeat.design.vehicle import ResolvedVehicle
 from wingbeat.errors import AssemblyError, DesignError
 from wingbeat.toml_file import read_toml
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
 def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
@@ -122,7 +126,12 @@ def _data_loc(data, loc) -> tuple:
 
 
 def _loc_part(p) -> str:
-    return f"[{p}]" if isinstance(p, int) else str(p)
+    """One part of a key path as the file spells it: ``[3]`` for a list index, the bare
+    key, or the quoted key if it is not bare (``" "``, ``"a.b"``)."""
+    if isinstance(p, int):
+        return f"[{p}]"
+    p = str(p)
+    return p if _BARE_KEY.fullmatch(p) else json.dumps(p, ensure_ascii=False)
 
 
 def _lookup(data, loc):
