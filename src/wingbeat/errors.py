@@ -31,8 +31,8 @@ class DesignError(WingbeatError):
         self.value = value
         self.problem = problem
         self.allowed = allowed
-        msg = f"{key}: {problem} (got {shown(value)}"
-        msg += f"; {allowed})" if allowed else ")"
+        msg = f"{_cut(key, 400)}: {_cut(problem)} (got {shown(value)}"
+        msg += f"; {_cut(allowed)})" if allowed else ")"
         super().__init__(msg)
 
 
@@ -43,6 +43,12 @@ def shown(value: object) -> str:
         return _REPR.repr(value)
     except RecursionError:
         return "<nested too deeply to show>"
+
+
+def _cut(text: str, limit: int = 240) -> str:
+    """``text`` cut to ``limit`` characters (a problem or an allowed-values text that
+    quotes the file's own long values)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class ParameterError(DesignError):

@@ -191,3 +191,22 @@ def test_plot_refuses_an_out_that_is_a_file(monkeypatch, capsys, tmp_path):
         io.err.strip()
         == f"wingbeat: error: --out: {blocker} exists and is not a folder (choose a folder)"
     )
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("wings.thickness", "1e308 mm"), ("wings.span", "1e-320 mm"), ("wings.span", "2e30 m")],
+)
+def test_magnitudes_beyond_any_device_are_errors_not_overflows(key, value):
+    msg = _error(_with(APPARATUS, key, value))
+    assert msg.startswith(f"{key}: "), msg
+    assert "outside the magnitudes wingbeat computes with (1e-30 to 1e+30" in msg
+
+
+def test_messages_quoting_long_values_stay_short():
+    data = copy.deepcopy(APPARATUS)
+    gears = data["actuator"]["gear_train"]["gears"]
+    gears[1]["name"] = "1" * 20000
+    msg = _error(data)
+    assert len(msg) < 1000, len(msg)
+    assert msg.startswith("actuator.gear_train.meshes[0]: unknown gear 'double_24'"), msg[:200]

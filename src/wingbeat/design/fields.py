@@ -31,6 +31,24 @@ class Strict(BaseModel):
     )
 
 
+MAGNITUDE_RANGE = (1e-30, 1e30)
+"""Smallest and largest nonzero magnitude of a design value in SI units: far beyond any
+flapping-wing device (a 1 mg*mm**2 inertia is 1e-12 kg*m**2), and far enough inside the
+floating-point range that products and powers of a few values neither overflow nor fall
+to zero."""
+
+
+def _in_range(si: float, unit: str) -> float:
+    low, high = MAGNITUDE_RANGE
+    if si != 0 and not low <= abs(si) <= high:
+        unit = f" {unit}" if unit else ""
+        raise ValueError(
+            f"{si:.3g}{unit} is outside the magnitudes wingbeat computes with "
+            f"({low:g} to {high:g} in SI units, or 0)"
+        )
+    return si
+
+
 def Quantity(dimension: str, gt: float | None = None, ge: float | None = None):
     """An annotated float parsed from a units string and checked against a range.
 
@@ -49,6 +67,7 @@ def Quantity(dimension: str, gt: float | None = None, ge: float | None = None):
             si = parse_quantity(value, dimension, key="")
         except DesignError as err:
             raise ValueError(f"{err.problem}; {err.allowed}") from None
+        _in_range(si, DIMENSIONS[dimension])
         if gt is not None and not si > gt:
             raise ValueError(f"must be greater than {gt:g} {DIMENSIONS[dimension]}".rstrip())
         if ge is not None and not si >= ge:
@@ -67,7 +86,7 @@ def _finite_number(value):
         raise ValueError("is too large (beyond the largest floating-point number)") from None
     if not math.isfinite(value):
         raise ValueError("must be finite")
-    return value
+    return _in_range(value, "")
 
 
 def _positive_number(value):
