@@ -12,6 +12,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import time
 import tomllib
 
 import jax.numpy as jnp
@@ -383,6 +384,15 @@ def test_lock_refuses_a_second_writer_and_stale_locks_are_taken_over(tmp_path):
     lock.write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname(), "time": 0}))
     assert run_sweep(DESIGN, GRID, out, stop_after=0) is None  # a crashed sweep's lock
     assert not lock.exists() and (tmp_path / "l.nc.parts" / "sweep.json").is_file()
+    # an empty lock (a crash between creating and writing it): refused while recent,
+    # taken over once older than a minute
+    shutil.rmtree(tmp_path / "l.nc.parts")
+    lock.write_text("")
+    with pytest.raises(DesignError, match="unreadable lock"):
+        run_sweep(DESIGN, GRID, out, stop_after=0)
+    os.utime(lock, (time.time() - 120, time.time() - 120))
+    assert run_sweep(DESIGN, GRID, out, stop_after=0) is None
+    assert not lock.exists()
 
 
 @pytest.mark.parametrize("name, problem", [("d.nc", "is a directory"), ("x.csv", "end in .nc")])

@@ -785,11 +785,17 @@ def _chunk_problem(path: Path, c, names: set, digest: str | None) -> str | None:
     return None
 
 
+_UNREADABLE_LOCK_AGE = 60.0
+"""A lock file that cannot be read is stale once it is this old [s] (it is written
+within microseconds of being created)."""
+
+
 @contextmanager
 def _locked(out: Path) -> Iterator[None]:
     """Hold ``out + ".lock"`` (created exclusively; JSON pid, host, time) while the body
-    runs. A lock held by a live process, by another host, or unreadable is refused; one
-    left by a dead process on this host is stale and taken over."""
+    runs. A lock held by a live process, by another host, or unreadable and recent is
+    refused; one left by a dead process on this host, or unreadable for more than
+    :data:`_UNREADABLE_LOCK_AGE` seconds, is stale and taken over."""
     lock = Path(str(out) + ".lock")
     for attempt in (1, 2):
         try:
@@ -798,11 +804,18 @@ def _locked(out: Path) -> Iterator[None]:
         except FileExistsError:
             try:
                 text = lock.read_text()
+            except OSError:
+                text = None
+            try:
                 holder = json.loads(text)
                 pid, host = int(holder["pid"]), str(holder["host"])
-            except (OSError, ValueError, KeyError, TypeError):
-                text = pid = host = None
-            if attempt == 1 and host == socket.gethostname() and not _pid_alive(pid):
+            except (ValueError, KeyError, TypeError):
+                pid = host = None
+            stale = host == socket.gethostname() and not _pid_alive(pid)
+            if pid is None:  # empty or garbled: a crash between creating and writing it
+                with suppress(OSError):
+                    stale = time.time() - lock.stat().st_mtime > _UNREADABLE_LOCK_AGE
+            if attempt == 1 and stale:
                 with suppress(OSError):
                     if lock.read_text() == text:  # still the stale one
                         lock.unlink()
