@@ -210,3 +210,20 @@ def test_messages_quoting_long_values_stay_short():
     msg = _error(data)
     assert len(msg) < 1000, len(msg)
     assert msg.startswith("actuator.gear_train.meshes[0]: unknown gear 'double_24'"), msg[:200]
+
+
+def test_a_log_gets_progress_lines_where_a_terminal_gets_a_spinner(capsys):
+    """No silent stage (issue 13): with stderr not a terminal (a log, CI), what a command
+    is doing is printed as lines with the elapsed time."""
+    from wingbeat.cli import main as cli
+
+    with cli._status("apparatus: running…") as status:
+        status.update("apparatus: steady state…")
+    progress = cli._sweep_progress(None)
+    progress(0, 4)
+    progress(2, 4)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 4, lines
+    assert all(re.match(r"^wingbeat: \[ *\d+\.\d s\] ", line) for line in lines), lines
+    assert lines[1].endswith("apparatus: steady state…")
+    assert lines[3].endswith("sweep: 2/4 points")

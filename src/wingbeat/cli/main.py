@@ -125,7 +125,7 @@ def run_cmd(
         _check_output_folder(out_dir, "--out" if out is not None else "meta.name")
     except WingbeatError as exc:
         raise _fail(exc) from None
-    with _err.status("running…") as status:
+    with _status("running…") as status:
         run = study.run(resolved, progress=lambda m: status.update(f"{name}: {m}…"))
         summary = report.summary(run)
         rows = []
@@ -180,7 +180,7 @@ def calibrate_cmd(
             raise _fail(DesignFileError(f"--write: {write} {what}"))
     from wingbeat.studies.calibration import calibrated_design, calibrated_values
 
-    with _err.status(f"{case}: calibrating {', '.join(k.key for k in mod.CALIBRATED)} (minutes)…"):
+    with _status(f"{case}: calibrating {', '.join(k.key for k in mod.CALIBRATED)} (minutes)…"):
         result = mod.calibrate(verbose=False)
     note = mod.calibration_note(result)
     print(note)
@@ -345,6 +345,33 @@ def _sweep_scheduler(address: str):
                           "the address of a running scheduler, e.g. tcp://HOST:8786") from None  # fmt: skip
 
 
+class _LogStatus:
+    """What a command is doing, as lines on stderr with the elapsed time: the form of
+    :meth:`rich.console.Console.status` for a log (stderr not a terminal), where a
+    spinner would show nothing."""
+
+    def __init__(self, message: str):
+        import time
+
+        self._clock = time.perf_counter
+        self._start = self._clock()
+        self.update(message)
+
+    def update(self, message: str) -> None:
+        print(f"wingbeat: [{self._clock() - self._start:6.1f} s] {message}", file=sys.stderr)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+
+def _status(message: str):
+    """A live spinner on a terminal, progress lines in a log (see :class:`_LogStatus`)."""
+    return _err.status(message) if _err.is_terminal else _LogStatus(message)
+
+
 def _sweep_progress(stack):
     """A sweep progress callback whose bar (on stderr, entered on the ExitStack ``stack``)
     starts at its first call, once every check has passed: an error raised before that
@@ -358,6 +385,16 @@ def _sweep_progress(stack):
     )
 
     bar: list = []
+    if not _err.is_terminal:  # a log: one line per stored chunk
+        log: list = []
+
+        def progress(done: int, total: int) -> None:
+            if not log:
+                log.append(_LogStatus(f"sweep: {done}/{total} points"))
+            else:
+                log[0].update(f"sweep: {done}/{total} points")
+
+        return progress
 
     def progress(done: int, total: int) -> None:
         if not bar:
