@@ -10,8 +10,10 @@ stop a sweep in process: ``tests/unit/test_sweep.py``).
 
     python benchmarks/sweep_interrupts.py [--out DIR]
 
-Prints one row per scenario (interrupted after how many chunks, the rerun's exit code,
-identical or not) and exits 1 if any result differs.
+Prints one row per scenario (the interrupted run's exit code, the chunks it left, the
+rerun's exit code, identical or not) and exits 1 if any result differs. (A killed Dask
+worker is replaced by its nanny and its chunk resubmitted, so that run usually finishes
+by itself: exit 0, no chunks left.)
 """
 
 from __future__ import annotations
@@ -29,13 +31,21 @@ import xarray as xr
 
 SWEEP = [
     sys.executable, "-m", "wingbeat.cli.main", "sweep", "apparatus",
-    "--vary", "drive.voltage=12 V:24 V:6", "--chunk", "1",
+    "--vary", "drive.voltage=12 V:24 V:40", "--chunk", "1",
 ]  # fmt: skip
+
+
+def _sigint_default() -> None:
+    """Ctrl-C as in a terminal: a shell starts background jobs with SIGINT ignored, and
+    the sweep process would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _sweep(out: Path, *extra: str, wait: bool = True):
     cmd = [*SWEEP, "--out", str(out), *extra]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default
+    )
     if wait:
         proc.communicate(timeout=1800)
     return proc
@@ -46,15 +56,16 @@ def _chunks(out: Path) -> int:
     return len(list(parts.glob("chunk_*.npz"))) if parts.is_dir() else 0
 
 
-def _interrupt(out: Path, how: str) -> int:
-    """Start a sweep, interrupt it ``how`` once a chunk is stored; chunks stored by then."""
+def _interrupt(out: Path, how: str) -> tuple[int, int]:
+    """Start a sweep, interrupt it ``how`` once a chunk is stored; its exit code and the
+    chunks stored by then."""
     extra = ("--workers", "2") if how == "kill-worker" else ()
     proc = _sweep(out, *extra, wait=False)
     deadline = time.time() + 1500
     while _chunks(out) < 1:
         if proc.poll() is not None or time.time() > deadline:
             raise RuntimeError(f"{how}: the sweep ended before storing a chunk")
-        time.sleep(0.2)
+        time.sleep(0.02)
     if how == "sigint":
         proc.send_signal(signal.SIGINT)
     elif how == "sigkill":
@@ -65,7 +76,7 @@ def _interrupt(out: Path, how: str) -> int:
             raise RuntimeError("no worker process found")
         os.kill(workers[-1], signal.SIGKILL)
     proc.communicate(timeout=1800)
-    return _chunks(out)
+    return proc.returncode, _chunks(out)
 
 
 def _children(pid: int) -> list[int]:
@@ -108,7 +119,7 @@ def main() -> int:
     rows, bad = [], 0
     for how in ("sigint", "sigkill", "kill-worker"):
         out = work / f"{how}.nc"
-        stored = _interrupt(out, how)
+        code, stored = _interrupt(out, how)
         rerun = _sweep(out)
         same = rerun.returncode == 0 and expected.identical(
             xr.load_dataset(out, engine="h5netcdf").assign_attrs(
@@ -117,12 +128,13 @@ def main() -> int:
         )
         bad += not same
         leftovers = sorted(p.name for p in work.iterdir() if p.name.startswith(out.name + "."))
-        rows.append((how, stored, rerun.returncode, same, leftovers))
-    print(
-        f"{'interruption':<12} {'chunks kept':>11} {'rerun exit':>10} {'identical':>9}  leftovers"
+        rows.append((how, code, stored, rerun.returncode, same, leftovers))
+    head = (
+        f"{'interruption':<12} {'exit':>5} {'chunks kept':>11} {'rerun exit':>10} {'identical':>9}"
     )
-    for how, stored, code, same, left in rows:
-        print(f"{how:<12} {stored:>11} {code:>10} {str(same):>9}  {left or '-'}")
+    print(head + "  leftovers after the rerun")
+    for how, code, stored, rerun_code, same, left in rows:
+        print(f"{how:<12} {code:>5} {stored:>11} {rerun_code:>10} {str(same):>9}  {left or '-'}")
     print(f"{len(rows)} scenarios, {bad} differ; {time.perf_counter() - start:.0f} s in all")
     return 1 if bad else 0
 

@@ -73,8 +73,8 @@ def _check_expression(text: str) -> str | None:
         pos = m.end()
         if m.lastgroup is not None:
             tokens.append((m.lastgroup, m.group()))
-    for i, (kind, _) in enumerate(tokens):
-        if kind != "power":
+    for i, (group, _) in enumerate(tokens):
+        if group != "power":
             continue
         j = i + 1
         if j < len(tokens) and tokens[j][1] in "+-":
