@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import HYBRID_GRID, HYBRID_GRID_CHUNK
+
 VARY = ["--vary", "drive.frequency=25 Hz:35 Hz:2", "--vary", "transmission.delta2=-75 um:75 um:2"]
 WINGBEAT = [sys.executable, "-m", "wingbeat.cli.main"]
 
@@ -88,13 +90,14 @@ def _sweep(*args, cwd):
                           capture_output=True, text=True, timeout=1200, cwd=cwd)  # fmt: skip
 
 
-def test_scheduler_sweep_equals_in_process(scheduler, tmp_path):
+def test_scheduler_sweep_equals_in_process(scheduler, hybrid_grid_sweep, tmp_path):
+    """``wingbeat sweep --scheduler`` equals the same sweep run in this process
+    (``hybrid_grid_sweep``, tests/conftest.py: the same grid and chunks)."""
+    assert VARY[1::2] == list(HYBRID_GRID) and HYBRID_GRID_CHUNK == 2
     dist = _sweep("--scheduler", scheduler, "--out", str(tmp_path / "dist.nc"), cwd=tmp_path)
     assert dist.returncode == 0, dist.stderr[-2000:]
-    local = _sweep("--out", str(tmp_path / "local.nc"), cwd=tmp_path)
-    assert local.returncode == 0, local.stderr[-2000:]
     a = xr.load_dataset(tmp_path / "dist.nc", engine="h5netcdf")
-    b = xr.load_dataset(tmp_path / "local.nc", engine="h5netcdf")
+    b = hybrid_grid_sweep[0]
     assert int(a["success"].sum()) == 4
     for v in ("stroke_pp_left", "stroke_pp_right", "mean_yaw_torque", "amplitude_difference"):
         np.testing.assert_array_equal(a[v].values, b[v].values)

@@ -14,12 +14,14 @@ import subprocess
 import sys
 import time
 import tomllib
+from dataclasses import asdict
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import xarray as xr
 
+from conftest import HYBRID_GRID, HYBRID_GRID_CHUNK
 from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state
 from wingbeat.cases import CASES
 from wingbeat.design.load import validate
@@ -42,13 +44,16 @@ def _spec(*vary, **kw):
     return SweepSpec(axes=tuple(parse_grid(v) for v in vary), chunk=CHUNK, **kw)
 
 
-GRID = _spec("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
+GRID = _spec(*HYBRID_GRID)
+assert CHUNK == HYBRID_GRID_CHUNK
 
 
 @pytest.fixture(scope="module")
-def grid_result(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sweep") / "grid.nc"
-    return run_sweep(DESIGN, GRID, out), out
+def grid_result(hybrid_grid_sweep):
+    """The session's hybrid grid sweep (tests/conftest.py), which is :data:`GRID`."""
+    ds, out = hybrid_grid_sweep
+    assert ds.attrs["sweep_spec_json"] == json.dumps(asdict(GRID), default=str)
+    return ds, out
 
 
 # -- parsing ---------------------------------------------------------------------------
