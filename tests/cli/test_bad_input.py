@@ -7,17 +7,15 @@ console script itself is tested by ``test_the_console_script_keeps_the_contract`
 
 from __future__ import annotations
 
-import contextlib
-import io
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
-from unittest import mock
 
 import pytest
 
+from conftest import run_cli
 from wingbeat.cases import CASES
 
 APPARATUS = CASES["apparatus"].design_path.read_text()
@@ -149,22 +147,7 @@ def _console(args, cwd):
 
 
 def _run(args, cwd):
-    """``wingbeat ARGS`` run by the CLI's ``main()`` in this process, in folder ``cwd``."""
-    from wingbeat.cli.main import main
-
-    out, err = io.StringIO(), io.StringIO()
-    code = 0
-    with (
-        contextlib.chdir(cwd),
-        contextlib.redirect_stdout(out),
-        contextlib.redirect_stderr(err),
-        mock.patch.object(sys, "argv", ["wingbeat", *args]),
-    ):
-        try:
-            main()
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 1
-    return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
+    return run_cli(args, cwd)
 
 
 def test_the_console_script_keeps_the_contract(tmp_path):

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import HYBRID_GRID, HYBRID_GRID_CHUNK
+from conftest import HYBRID_GRID, HYBRID_GRID_CHUNK, run_cli
 
 VARY = ["--vary", "drive.frequency=25 Hz:35 Hz:2", "--vary", "transmission.delta2=-75 um:75 um:2"]
 WINGBEAT = [sys.executable, "-m", "wingbeat.cli.main"]
@@ -120,8 +120,7 @@ def test_scheduler_sweep_equals_in_process(scheduler, hybrid_grid_sweep, tmp_pat
 )
 def test_bad_sweep_input_exits_2_and_writes_nothing(tmp_path, args, key):
     out = tmp_path / "bad.nc"
-    p = subprocess.run([*WINGBEAT, "sweep", "hybrid-actuator", *args, "--out", str(out)],
-                       capture_output=True, text=True, timeout=300, cwd=tmp_path)  # fmt: skip
+    p = run_cli(["sweep", "hybrid-actuator", *args, "--out", out], tmp_path)
     assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and "Traceback" not in p.stderr
@@ -131,7 +130,7 @@ def test_bad_sweep_input_exits_2_and_writes_nothing(tmp_path, args, key):
 def test_plot_rejects_a_non_sweep_file(tmp_path):
     f = tmp_path / "x.nc"
     f.write_text("not netcdf")
-    p = subprocess.run([*WINGBEAT, "plot", str(f)], capture_output=True, text=True, timeout=300)
+    p = run_cli(["plot", f], tmp_path)
     assert p.returncode == 2 and "not a netCDF file" in p.stderr
 
 
@@ -158,7 +157,8 @@ def test_bad_out_or_scheduler_exits_2_before_computing(tmp_path, case):
         args, key = ["--scheduler", "tcp://127.0.0.1:1"], "--scheduler"
     before = sorted(tmp_path.iterdir())
     try:
-        _one_line_exit_2(_sweep("--out", str(out), *args, cwd=tmp_path), key)
+        cmd = ["sweep", "hybrid-actuator", *VARY, "--chunk", "2", "--out", out, *args]
+        _one_line_exit_2(run_cli(cmd, tmp_path), key)
         assert sorted(tmp_path.iterdir()) == before
     finally:
         tmp_path.chmod(0o755)
