@@ -167,10 +167,17 @@ def test_bad_out_or_scheduler_exits_2_before_computing(tmp_path, case):
 
 
 def test_malformed_scheduler_address_is_one_design_error():
+    """One line naming --scheduler, and dask's global configuration left as it was (a
+    Client failing on a malformed address had set the scheduler to "dask.distributed",
+    which broke every later to_netcdf in the process)."""
+    import dask
+
     from wingbeat.cli.main import _sweep_scheduler
     from wingbeat.errors import DesignError
 
+    before = dask.config.get("scheduler", None)
     for address in ("bogus:address:x", "udp://127.0.0.1:1"):
         with pytest.raises(DesignError, match="--scheduler: cannot connect") as err:
             _sweep_scheduler(address)
         assert "\n" not in str(err.value)
+        assert dask.config.get("scheduler", None) == before

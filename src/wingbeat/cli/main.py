@@ -333,13 +333,21 @@ _SCHEDULER_TIMEOUT = "5s"
 def _sweep_scheduler(address: str):
     """A Dask client of the scheduler at ``address``, connected within a short timeout
     (DesignError at ``--scheduler`` if the address is malformed or nothing answers)."""
+    import copy
+
+    import dask
     from distributed import Client
 
     from wingbeat.errors import DesignError
 
+    saved = copy.deepcopy(dask.config.config)
     try:
         return Client(address, timeout=_SCHEDULER_TIMEOUT)
     except Exception as exc:  # malformed (ValueError, TypeError) or unreachable (OSError)
+        # a Client that fails to start on a malformed address has already set dask's
+        # global scheduler to it; later dask work in this process would then fail
+        dask.config.config.clear()
+        dask.config.config.update(saved)
         why = str(exc).splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DesignError("--scheduler", address, f"cannot connect to a Dask scheduler ({why})",
                           "the address of a running scheduler, e.g. tcp://HOST:8786") from None  # fmt: skip
