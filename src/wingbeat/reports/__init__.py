@@ -4,7 +4,7 @@
 ``figures(run) -> dict[str, Figure]`` and ``datasets(run) -> dict[str, xarray.Dataset]``
 for every study result (handing crank-drive, differential-lock and control-sweep results
 to their modules); :mod:`~wingbeat.reports.io` writes them, :mod:`~wingbeat.reports.sweep`
-plots sweeps.
+plots sweeps and :mod:`~wingbeat.reports.tec_design` the trailing-edge-control linkage design.
 """
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
