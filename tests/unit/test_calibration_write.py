@@ -22,8 +22,9 @@ from wingbeat.studies.calibration import calibrated_design, calibrated_values
 
 @pytest.mark.parametrize(
     "case, current",
-    [("drag-parity", (4.2290e-6, 0.35287e-3)), ("hybrid-actuator", (0.1912e-6, 17.1718e-3))],
-)
+    [("drag-parity", (4.2290e-6, 0.35287e-3)), ("hybrid-actuator", (0.1912e-6, 17.1718e-3)),
+     ("tec-free-play", (4.15729e-3, 16.36137e-3))],
+)  # fmt: skip
 def test_written_design_keeps_everything_but_the_calibrated_values(case, current):
     mod = CASES[case].load_module()
     text = CASES[case].design_path.read_text()
@@ -35,13 +36,22 @@ def test_written_design_keeps_everything_but_the_calibrated_values(case, current
     assert len(changed) == 2 * len(new) + 1  # each value line replaced, plus the header
     assert out.startswith("# calibrated (test)\n")
     resolved = validate(tomllib.loads(out), "written")
-    d = resolved.design
     for key, value in zip((k.key for k in mod.CALIBRATED), new, strict=True):
-        obj = d
-        for part in key.split("."):
-            obj = getattr(obj, part)
-        assert obj == pytest.approx(value, rel=1e-4)  # written to the declared decimals
+        assert _value(resolved, key) == pytest.approx(value, rel=1e-4)  # the declared decimals
     assert set(calibrated_values(mod.CALIBRATED, new)) == {k.key for k in mod.CALIBRATED}
+
+
+def _value(resolved, key: str):
+    """The SI value at a calibrated key of a resolved design; a quoted key inside
+    ``variants.NAME.set`` is read from that variant's resolved design."""
+    obj = resolved.design
+    if key.startswith("variants."):
+        _, name, _, inner = key.split(".", 3)
+        obj = next(v for v in resolved.variants if v.name == name).resolved.design
+        key = inner.strip('"')
+    for part in key.split("."):
+        obj = getattr(obj, part)
+    return obj
 
 
 def test_set_values_edits_text_in_place():
@@ -71,6 +81,9 @@ def test_set_values_edge_cases():
     assert set_values("[t]", {"t.k": "2"}) == "[t]\nk = 2\n"
     # blanks around the dots of a header
     assert set_values("[ a . b ]\nc = 1\n", {"a.b.c": "3"}) == "[ a . b ]\nc = 3\n"
+    # a quoted key (a variant's set table) is one part, dots and all
+    text = '[v.set]\n"w.k" = "1 mm"  # c\n'
+    assert set_values(text, {'v.set."w.k"': '"2 mm"'}) == '[v.set]\n"w.k" = "2 mm"  # c\n'
     # under an array of tables the key cannot be set: a ValueError, not a TypeError
     with pytest.raises(ValueError):
         set_values("[[a]]\nx = 1\n[a.b]\nc = 1\n", {"a.b.c": "2"})

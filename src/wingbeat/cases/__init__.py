@@ -45,5 +45,10 @@ CASES: dict[str, Case] = {
         "Finio, Eum, Oland & Wood: hybrid power-control actuator, stroke asymmetry, yaw torque",
         "wingbeat.cases.hybrid_actuator",
     ),
+    "tec-free-play": Case(
+        "tec-free-play",
+        "Choi: tailless FWMAV, TEC linkage optimisation, servo free play, control moments",
+        "wingbeat.cases.tec_free_play",
+    ),
 }
 DEFAULT_CASE = "apparatus"

@@ -57,8 +57,9 @@ def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
 
 def _variants(design, data: dict, source: str) -> tuple:
     """Each ``[variants.NAME]``: the file's tables with its ``set`` applied, validated and
-    resolved like a design file; errors name ``variants.NAME.set.KEY``."""
-    base = {k: v for k, v in data.items() if k != "variants"}
+    resolved like a design file (without its studies, which run on the design and its
+    variants together); errors name ``variants.NAME.set.KEY``."""
+    base = {k: v for k, v in data.items() if k not in ("variants", "studies")}
     out = []
     for name, var in design.variants.items():
         where = f"variants.{name}.set"

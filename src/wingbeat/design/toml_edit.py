@@ -5,7 +5,9 @@ the value of ``hinge_stiffness`` under the ``[wings.rotation]`` header (or adds 
 right after the header when the key is not there yet) and leaves every other line, comment and blank line as it was.
 The result is checked to parse and to hold the new values. Keys must live in a
 ``[table]`` header of their own (``a.b.c`` → header ``[a.b]``, key ``c``) or at the top
-level; a key inside an inline table or an array of tables raises ``ValueError``.
+level; a key inside an inline table or an array of tables raises ``ValueError``. A part
+of the key may be quoted, as in TOML: ``variants.test_wing.set."wings.span"`` is the key
+``"wings.span"`` under ``[variants.test_wing.set]``.
 """
 
 from __future__ import annotations
@@ -39,11 +41,31 @@ def _dotted(header: str) -> str:
     return ".".join(part.strip() for part in header.split("."))
 
 
+def _key_parts(key: str) -> list[str]:
+    """``'a.b."c.d"'`` -> ``["a", "b", '"c.d"']``: split at the dots outside quotes."""
+    parts, cur, quote = [], "", ""
+    for ch in key:
+        if quote:
+            cur += ch
+            if ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote, cur = ch, cur + ch
+        elif ch == ".":
+            parts.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    parts.append(cur.strip())
+    return parts
+
+
 def set_values(text: str, values: dict[str, str]) -> str:
     """Return ``text`` with each dotted key set to the TOML literal given (e.g. ``'"2 mm"'``)."""
     lines = text.splitlines(keepends=True)
     for key, literal in values.items():
-        table, _, leaf = key.rpartition(".")
+        parts = _key_parts(key)
+        table, leaf = ".".join(parts[:-1]), parts[-1]
         start, end = 0, len(lines)
         if table:
             hdr = [
@@ -76,7 +98,7 @@ def set_values(text: str, values: dict[str, str]) -> str:
     data = tomllib.loads(out)
     for key, literal in values.items():
         cur = data
-        for part in key.split("."):
+        for part in (p.strip("\"'") for p in _key_parts(key)):
             cur = cur.get(part) if isinstance(cur, dict) else None
         if cur != tomllib.loads(f"v = {literal}")["v"]:
             raise ValueError(f"{key}: could not be set in the file's text")

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 from pydantic import Field
 
 from wingbeat.design.components import ACTUATORS, AERODYNAMICS, DRIVES, TRANSMISSIONS, WINGS, one_of
@@ -164,6 +165,8 @@ class ResolvedVehicle:
             act += f", gear ratio {self.gear_ratio:g}"
         if d.drive.type == "dc-supply":
             how = f"autonomous at {d.drive.voltage:g} V"
+        elif getattr(d.drive, "prescribes_stroke", False):
+            how = f"stroke prescribed, ±{np.degrees(d.drive.amplitude):g} deg at {d.drive.frequency:g} Hz"
         else:
             how = f"forced at {d.drive.frequency:g} Hz"
         n = len(self.system.coordinate_names)
@@ -175,6 +178,22 @@ class ResolvedVehicle:
         if self.variants:
             out += f"; {len(self.variants)} variants"
         return out
+
+
+def _build_wings(wings_t, aero_t) -> list:
+    """The numerical wings (left, right), each with its aerodynamic model. Components
+    raise ParameterError with their argument names; ``under()`` puts them at the key of
+    their table."""
+    wings = []
+    for side, key in wings_t.sides("wings"):
+        with under("aerodynamics"):
+            aero = aero_t.build(side, key="aerodynamics")
+        with under(key):
+            if side.type == "inertia-table":
+                wings.append(side.build(aero, aero_t.air_density, key=key))
+            else:
+                wings.append(side.build(aero, key=key))
+    return wings
 
 
 def build_system(design: VehicleDesign) -> FlappingSystem:
@@ -195,8 +214,20 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "actuator.type", act_t.type,
             f"has a {act_t.output} output; a {tr_t.type} transmission needs a {tr_t.input} input",
             "a rotary actuator (dc-motor) for a crank-slider, a linear one (linear-piezo) for "
-            "the differential and four-bar linkages",
+            "the differential and four-bar linkages, a servo for the tec-linkage",
         )  # fmt: skip
+    kinematic = getattr(design.drive, "prescribes_stroke", False)
+    if kinematic != (tr_t.input == "rotary-position"):
+        raise DesignError(
+            "drive.type", design.drive.type,
+            "a prescribed stroke needs a transmission that only holds the wings' pitch, and "
+            f"such a transmission needs the stroke prescribed ({tr_t.type} on a "
+            f"{design.drive.type} drive cannot work)",
+            'a "prescribed-stroke" drive with a tec-linkage; a "sinusoid" or "dc-supply" '
+            "drive with the other transmissions",
+        )  # fmt: skip
+    if kinematic:
+        return prescribed_stroke_system(design)
     rot = wings_t.rotation
     if rot.type == "correlated" and rot.reference_amplitude is None:  # "kinematic"
         if not hasattr(tr_t, "neutral_half_stroke"):
@@ -213,17 +244,7 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "wings.rotation.type", wings_t.rotation.type,
             f"the {tr_t.type} model carries passively rotating wings", '"passive"',
         )  # fmt: skip
-    # components raise ParameterError with their argument names; under() puts them at
-    # the key of their table
-    wings = []
-    for side, key in wings_t.sides("wings"):
-        with under("aerodynamics"):
-            aero = aero_t.build(side, key="aerodynamics")
-        with under(key):
-            if side.type == "inertia-table":
-                wings.append(side.build(aero, aero_t.air_density, key=key))
-            else:
-                wings.append(side.build(aero, key=key))
+    wings = _build_wings(wings_t, aero_t)
     with under("transmission"):
         kin = tr_t.kinematics(passive, key="transmission")
         flexures = tr_t.flexure_stiffness(key="transmission")
@@ -248,6 +269,45 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
         drives=(drive,),
         constraint=tr_t.constraint(kin),
     )
+
+
+def prescribed_stroke_system(design: VehicleDesign):
+    """The design as a :class:`~wingbeat.dynamics.prescribed_stroke.PrescribedStrokeSystem`:
+    a ``prescribed-stroke`` drive flaps the wings, a ``servo`` per wing holds its pitch
+    through a ``tec-linkage``, the wings pitch passively on their roots (DesignError /
+    AssemblyError naming the key)."""
+    import jax.numpy as jnp
+
+    from wingbeat.dynamics.prescribed_stroke import PitchServos, PrescribedStrokeSystem
+
+    act_t, tr_t, wings_t, aero_t, drive_t = (design.actuator, design.transmission,
+                                             design.wings, design.aerodynamics, design.drive)  # fmt: skip
+    if not wings_t.rotation.coordinates or wings_t.rotation.type != "passive":
+        raise DesignError("wings.rotation.type", wings_t.rotation.type,
+                          "on a prescribed stroke the wings pitch on their roots, held by the "
+                          "servos", '"passive" (its hinge_stiffness is the root\'s)')  # fmt: skip
+    with under("actuator"):
+        servo = act_t.build()
+    linkage = tr_t.linkage(act_t.angle_range, key="transmission")
+    commands = []
+    for side in ("left", "right"):
+        twist = getattr(drive_t, f"twist_{side}")
+        arm = float(linkage.arm_angle(twist, tr_t.arm_name))  # NaN past the arm's reach
+        if not abs(arm) <= act_t.angle_range:
+            most = float(linkage.twist(act_t.angle_range, tr_t.arm_name))
+            raise DesignError(
+                f"drive.twist_{side}", f"{np.degrees(twist):g} deg",
+                f"needs a servo angle past the servo's ±{np.degrees(act_t.angle_range):g} deg "
+                f"limit (actuator.angle_range) through the {tr_t.arm} arm",
+                f"a twist within ±{np.degrees(most):.2f} deg",
+            )  # fmt: skip
+        commands.append(arm)
+    wings = _build_wings(wings_t, aero_t)
+    with under("drive"):
+        stroke = drive_t.build()
+    pitch = PitchServos(servo=servo, linkage=linkage, command=jnp.asarray(commands),
+                        arm=tr_t.arm_name)  # fmt: skip
+    return PrescribedStrokeSystem(stroke=stroke, wings=tuple(wings), pitch=pitch)
 
 
 def crank_drive(design: VehicleDesign) -> CrankDrive | None:
@@ -302,22 +362,51 @@ def _check_studies(design: VehicleDesign) -> None:
         "four_bar_kinematics": (st.control_sweep is not None, "[studies.control_sweep] too"),
         "passive_comparison": (st.control_sweep is not None, "[studies.control_sweep] too"),
     }  # fmt: skip
+    tec = d.transmission.type == "tec-linkage"
+    for name in st.TEC:
+        needs[name] = (tec, "a tec-linkage transmission on a prescribed-stroke drive")
     for name, (ok, what) in needs.items():
         if getattr(st, name) is not None and not ok:
             raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
                               "remove the table or change the components")  # fmt: skip
     _check_control_studies(design)
-    if d.variants and st.differential_lock is None:
+    if d.variants and st.differential_lock is None and st.control_moments is None:
         raise DesignError(
             "variants", sorted(d.variants),
-            "variants are run by the differential-lock study only, so far",
-            "add [studies.differential_lock] or remove the variants",
+            "variants are run by the differential-lock and control-moment studies only, so far",
+            "add [studies.differential_lock] or [studies.control_moments], or remove the variants",
         )  # fmt: skip
+    cm = st.control_moments
+    if cm is not None and cm.trial != "design" and cm.trial not in d.variants:
+        raise DesignError("studies.control_moments.trial", cm.trial, "no such trial",
+                          ", ".join(['"design"', *(f'"{v}"' for v in d.variants)]))  # fmt: skip
+    if tec:
+        _check_twists(design)
     for name, var in d.variants.items():
         for key in var.set:
             if key.split(".")[0] in ("variants", "meta", "studies"):
                 raise DesignError(f"variants.{name}.set", key, "a variant cannot change this",
                                   "keys of the component and solver tables")  # fmt: skip
+
+
+def _check_twists(design: VehicleDesign) -> None:
+    """Every twist the TEC studies command must be reachable within the servo's range."""
+    st, act, tr = design.studies, design.actuator, design.transmission
+    linkage = tr.linkage(act.angle_range)
+    most = float(linkage.twist(act.angle_range, tr.arm_name))
+    wanted = []
+    if st.free_play is not None:
+        wanted += [("studies.free_play.twists", t) for t in st.free_play.twists]
+    if st.control_moments is not None:
+        cm = st.control_moments
+        wanted += [(f"studies.control_moments.inputs.{n}", cm.twist * m)
+                   for n, pair in cm.inputs.items() for m in pair]  # fmt: skip
+    for key, twist in wanted:
+        if not abs(twist) <= most:
+            raise DesignError(key, f"{np.degrees(twist):g} deg",
+                              f"is a twist command past the servo's ±{np.degrees(act.angle_range):g} "
+                              f"deg limit through the {tr.arm} arm",
+                              f"twists within ±{np.degrees(most):.2f} deg")  # fmt: skip
 
 
 def _check_control_studies(design: VehicleDesign) -> None:

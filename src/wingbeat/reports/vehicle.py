@@ -15,10 +15,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from wingbeat.reports import control_sweep, crank_drive, differential_lock  # noqa: E402
+from wingbeat.reports import control_sweep, crank_drive, differential_lock, tec_vehicle  # noqa: E402
 from wingbeat.studies.control_sweep import ControlSweepRun  # noqa: E402
 from wingbeat.studies.crank_drive import CrankDriveRun  # noqa: E402
 from wingbeat.studies.differential_lock import DifferentialLockRun  # noqa: E402
+from wingbeat.studies.tec_vehicle import TECRun  # noqa: E402
 from wingbeat.studies.vehicle import VehicleRun  # noqa: E402
 
 __all__ = ["datasets", "figures", "summary"]
@@ -41,7 +42,7 @@ def _f(x, nd=4):
     return round(x, nd) if np.isfinite(x) else None
 
 
-def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun) -> dict:
+def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun | TECRun) -> dict:
     """JSON-able summary (keys carry the display unit)."""
     if isinstance(r, CrankDriveRun):
         return crank_drive.summary(r)
@@ -49,6 +50,8 @@ def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRu
         return differential_lock.summary(r)
     if isinstance(r, ControlSweepRun):
         return control_sweep.summary(r)
+    if isinstance(r, TECRun):
+        return tec_vehicle.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -98,6 +101,8 @@ def datasets(
         return differential_lock.datasets(r)
     if isinstance(r, ControlSweepRun):
         return control_sweep.datasets(r)
+    if isinstance(r, TECRun):
+        return tec_vehicle.datasets(r)
     from wingbeat import __version__
 
     if r.cycle is None:
@@ -124,6 +129,8 @@ def figures(
         return differential_lock.figures(r)
     if isinstance(r, ControlSweepRun):
         return control_sweep.figures(r)
+    if isinstance(r, TECRun):
+        return tec_vehicle.figures(r)
     if not r.solution.success:
         return {}
     c = r.cycle

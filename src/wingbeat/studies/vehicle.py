@@ -99,7 +99,10 @@ def run(resolved: ResolvedVehicle, progress=None):
     :func:`wingbeat.studies.differential_lock.run_differential_lock`'s
     :class:`~wingbeat.studies.differential_lock.DifferentialLockRun`; for a design with
     ``[studies.control_sweep]``, :func:`wingbeat.studies.control_sweep.run_control_sweep`'s
-    :class:`~wingbeat.studies.control_sweep.ControlSweepRun`.
+    :class:`~wingbeat.studies.control_sweep.ControlSweepRun`; for a prescribed stroke (a
+    ``prescribed-stroke`` drive on a TEC linkage),
+    :func:`wingbeat.studies.tec_vehicle.run_tec_vehicle`'s
+    :class:`~wingbeat.studies.tec_vehicle.TECRun`.
 
     Parameters
     ----------
@@ -111,6 +114,10 @@ def run(resolved: ResolvedVehicle, progress=None):
 
     if is_crank_drive(resolved.system):  # the crank-angle solver and the crank studies
         return run_crank_drive(resolved, progress)
+    if getattr(resolved.design.drive, "prescribes_stroke", False):
+        from wingbeat.studies.tec_vehicle import run_tec_vehicle
+
+        return run_tec_vehicle(resolved, progress)
     if resolved.design.studies.differential_lock is not None:
         from wingbeat.studies.differential_lock import run_differential_lock
 
@@ -137,6 +144,12 @@ def run(resolved: ResolvedVehicle, progress=None):
 def _sweep_model(resolved: ResolvedVehicle):
     from wingbeat.errors import DesignError
 
+    if getattr(resolved.design.drive, "prescribes_stroke", False):
+        raise DesignError(
+            "drive.type", resolved.design.drive.type,
+            "sweeps of prescribed-stroke designs are not supported yet (the TEC studies "
+            "sweep the linkage themselves)", 'a "sinusoid" or "dc-supply" drive',
+        )  # fmt: skip
     if resolved.system.autonomous:
         raise DesignError(
             "drive.type", resolved.design.drive.type,
@@ -210,6 +223,8 @@ def sweep_point(resolved: ResolvedVehicle):
 
     if is_crank_drive(resolved.system):
         return CRANK
+    if getattr(resolved.design.drive, "prescribes_stroke", False):
+        _sweep_model(resolved)  # refuses, naming drive.type
     return _FORCED_PASSIVE if resolved.design.wings.rotation.type == "passive" else _FORCED
 
 

@@ -30,15 +30,18 @@ from wingbeat.design.components import actuators, aerodynamics, drives, transmis
 ACTUATORS = {
     "dc-motor": actuators.DCMotorTable,
     "linear-piezo": actuators.LinearPiezoTable,
+    "servo": actuators.ServoTable,
 }
 DRIVES = {
     "dc-supply": drives.DCSupplyTable,
     "sinusoid": drives.SinusoidTable,
+    "prescribed-stroke": drives.PrescribedStrokeTable,
 }
 TRANSMISSIONS = {
     "crank-slider": transmissions.CrankSliderTable,
     "balance-bar-differential": transmissions.BalanceBarTable,
     "hybrid-four-bar": transmissions.HybridFourBarTable,
+    "tec-linkage": transmissions.TECLinkageTable,
 }
 WINGS = {
     "rectangular-plate": wings.RectangularPlateTable,

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from wingbeat.actuators.dc_motor import DCMotor, GearedMotor
 from wingbeat.actuators.piezo import LinearPiezoActuator
+from wingbeat.actuators.servo import BacklashServo
 from wingbeat.design.fields import PositiveFloat, Quantity, Strict
 from wingbeat.mechanisms.gears import GearTrain
 
@@ -75,3 +77,58 @@ class LinearPiezoTable(Strict):
         return LinearPiezoActuator.from_force_amplitude(
             self.stiffness, self.force_amplitude, self.at_voltage_amplitude, self.bias_force
         )
+
+
+class ServoTable(Strict):
+    """``type = "servo"``: a position-controlled servo with gearbox free play at its output
+    (:class:`~wingbeat.actuators.servo.BacklashServo`). Its output is a commanded shaft
+    angle (``rotary-position``): it holds a linkage where the drive's command puts it
+    rather than pushing a coordinate with a force, so it drives position-input
+    transmissions (``tec-linkage``).
+
+    ``bandwidth`` and ``damping_ratio`` set the position loop on ``output_inertia``;
+    ``torque_limit`` saturates it (smoothly); ``angle_range`` is the half travel (±);
+    ``backlash`` the half-width of the gearbox free play (0 for none) — it must be
+    narrower than the range; ``contact_stiffness`` and ``contact_damping`` the gear
+    contact outside the free play; ``smoothing`` the regularisation width of the dead zone
+    (default: 2 % of the backlash, or 1e-4 rad without backlash, where the law is linear).
+    """
+
+    type: Literal["servo"]
+    model: str = ""
+    output_inertia: Quantity("moment_of_inertia", gt=0)
+    bandwidth: Quantity("frequency", gt=0)
+    damping_ratio: PositiveFloat = 0.7
+    torque_limit: Quantity("torque", gt=0)
+    angle_range: Quantity("angle", gt=0) = "60 deg"
+    backlash: Quantity("angle", ge=0) = "0 deg"
+    contact_stiffness: Quantity("rotational_stiffness", gt=0) = "1 N*m/rad"
+    contact_damping: Quantity("rotational_damping", ge=0) = "0 N*m*s/rad"
+    smoothing: Quantity("angle", gt=0) | None = None
+    rationale: str = ""
+
+    output: ClassVar[str] = "rotary-position"
+
+    @model_validator(mode="after")
+    def _band_inside_range(self):
+        if self.angle_range > np.pi:
+            raise ValueError("angle_range is the half travel: at most 180 deg")
+        if self.backlash >= self.angle_range:
+            raise ValueError(
+                f"backlash ±{np.degrees(self.backlash):g} deg is free play wider than the "
+                f"servo range ±{np.degrees(self.angle_range):g} deg; it must be narrower"
+            )
+        return self
+
+    def build(self) -> BacklashServo:
+        """The numerical servo."""
+        eps = self.smoothing
+        if eps is None:  # 2 % of the band; a tiny width without free play (law linear then)
+            eps = 0.02 * self.backlash if self.backlash > 0 else 1e-4
+        return BacklashServo(
+            output_inertia=self.output_inertia, bandwidth=self.bandwidth,
+            damping_ratio=self.damping_ratio, torque_limit=self.torque_limit,
+            angle_range=self.angle_range, backlash=self.backlash,
+            contact_stiffness=self.contact_stiffness, contact_damping=self.contact_damping,
+            smoothing=eps,
+        )  # fmt: skip

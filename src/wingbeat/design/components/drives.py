@@ -1,12 +1,14 @@
 """``[drive]`` tables: the signal that drives the actuator.
 
 A constant signal (``dc-supply``) makes the vehicle autonomous (its period is solved
-for); a periodic one (``sinusoid``) makes it forced (the period is the drive's).
+for); a periodic one (``sinusoid``) makes it forced (the period is the drive's). A
+``prescribed-stroke`` drive is kinematic: the flapping mechanism imposes the stroke, and
+the actuator (a servo) only holds the wings' pitch where the drive's twist commands put it.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import ConstantVoltage, SinusoidalVoltage
@@ -35,3 +37,24 @@ class SinusoidTable(Strict):
     def build(self) -> SinusoidalVoltage:
         """The numerical drive."""
         return SinusoidalVoltage(self.amplitude, self.frequency, self.offset, self.phase)
+
+
+class PrescribedStrokeTable(Strict):
+    """``type = "prescribed-stroke"``: the stroke ``φ(t) = amplitude · sin(2π f t)`` of
+    both wings, imposed by the flapping mechanism (Choi's string drive), and the wing-root
+    twist each servo is commanded to hold (``twist_left``, ``twist_right``: the main-shaft
+    twist, mirror-symmetric when equal)."""
+
+    type: Literal["prescribed-stroke"]
+    amplitude: Quantity("angle", gt=0)
+    frequency: Quantity("frequency", gt=0)
+    twist_left: Quantity("angle") = "0 deg"
+    twist_right: Quantity("angle") = "0 deg"
+
+    prescribes_stroke: ClassVar[bool] = True
+
+    def build(self):
+        """The numerical stroke (:class:`~wingbeat.dynamics.prescribed_stroke.SinusoidalStroke`)."""
+        from wingbeat.dynamics.prescribed_stroke import SinusoidalStroke
+
+        return SinusoidalStroke(self.amplitude, self.frequency)

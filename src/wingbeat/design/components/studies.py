@@ -17,7 +17,7 @@ from pydantic import Field, model_validator
 
 from wingbeat.design.components import AERODYNAMICS, one_of
 from wingbeat.design.components.wings import Rotation
-from wingbeat.design.fields import PositiveFloat, Quantity, Strict
+from wingbeat.design.fields import FiniteFloat, PositiveFloat, Quantity, Strict
 
 
 class GearStudy(Strict):
@@ -110,6 +110,57 @@ class PassiveComparisonStudy(Strict):
     aerodynamics: one_of(AERODYNAMICS)
 
 
+class TECLinkageStudy(Strict):
+    """``[studies.tec_linkage]``: the TEC linkage optimisation of Choi's thesis (Fig. 2.8,
+    Table 2.1): minimise the mean arm length (r1 + r2)/2 over the arm angles θ1, θ2 ≤ the
+    servo's ``angle_range`` with |r1 − r2| < ``max_length_difference``, for the design's
+    ``shaft_length`` and ``design_twist``; SLSQP on JAX gradients, checked on a
+    ``grid_points`` × ``grid_points`` grid from ``theta_min``; the servo's free play
+    amplified by the arm at the optimum, over the grid, and in the thesis's initial design
+    (the servo on the main shaft, so the arm is ``shaft_length``)."""
+
+    max_length_difference: Quantity("length", gt=0) = "0.1 mm"
+    theta_min: Quantity("angle", gt=0) = "5 deg"
+    grid_points: int = Field(default=221, ge=11, le=2001)
+
+
+class FreePlayStudy(Strict):
+    """``[studies.free_play]``: the steady cycle of the design with the servo's free play
+    and without it (backlash 0), at each mirror-symmetric twist command of ``twists``:
+    root twist histories, root moments and the airframe force spectrum up to
+    ``harmonics``, with its half-wave asymmetry."""
+
+    twists: list[Quantity("angle")] = Field(default_factory=lambda: [0.0], min_length=1)
+    harmonics: int = Field(default=10, ge=1, le=100)
+
+
+class ControlMomentStudy(Strict):
+    """``[studies.control_moments]``: cycle-mean moments about the centre of mass for each
+    control input of ``inputs`` (name -> the multipliers of ``twist`` for the left and
+    right wing's twist command), minus those at zero twist, on the trial ``trial`` (the
+    design, or one of its ``[variants.*]``). The wing roots sit ``shoulder_height`` above
+    the centre of mass and ``shoulder_spacing`` apart (default: the transmission's
+    ``shaft_spacing``). Roll is about x_B, pitch about y_B, yaw about z_B (the upright
+    hovering body's axes)."""
+
+    twist: Quantity("angle") = "9 deg"
+    trial: str = "design"
+    shoulder_height: Quantity("length")
+    shoulder_spacing: Quantity("length", gt=0) | None = None
+    inputs: dict[str, list[FiniteFloat]] = Field(
+        default_factory=lambda: {"roll": [1.0, 0.0], "pitch": [1.0, 1.0], "yaw": [1.0, -1.0]}
+    )
+
+    @model_validator(mode="after")
+    def _pairs(self):
+        for name, pair in self.inputs.items():
+            if len(pair) != 2 or not all(-1.0 <= v <= 1.0 for v in pair):
+                raise ValueError(
+                    f"inputs.{name} must be [left, right] multipliers of twist in [-1, 1]"
+                )
+        return self
+
+
 class Studies(Strict):
     """``[studies]``: optional trade studies run with the design."""
 
@@ -122,6 +173,12 @@ class Studies(Strict):
     control_sweep: ControlSweepStudy | None = None
     four_bar_kinematics: FourBarKinematicsStudy | None = None
     passive_comparison: PassiveComparisonStudy | None = None
+    tec_linkage: TECLinkageStudy | None = None
+    free_play: FreePlayStudy | None = None
+    control_moments: ControlMomentStudy | None = None
+
+    TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments")
+    """The studies of a prescribed-stroke vehicle on a TEC linkage."""
 
     CRANK: ClassVar[tuple[str, ...]] = (
         "gear_ratio", "phase_portraits", "aero_torque", "strength", "transient",

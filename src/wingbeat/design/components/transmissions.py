@@ -178,3 +178,41 @@ class HybridFourBarTable(Strict):
 
 
 __all__ = ["BalanceBarTable", "CrankSliderTable", "FlexureTable", "HybridFourBarTable"]
+
+
+class TECLinkageTable(Strict):
+    """``type = "tec-linkage"``: Choi's trailing-edge-control linkage (thesis eqs. 1–8,
+    :class:`~wingbeat.mechanisms.tec_linkage.TECLinkage`). A servo arm of length r1 (roll)
+    or r2 (pitch-yaw) turns the main shaft of length ``shaft_length`` (r3), twisting the
+    wing root: ``r_arm sin(arm angle) = r3 sin(twist)``; the arm angles ``theta1`` and
+    ``theta2`` give the ``design_twist`` (θ3). ``arm`` is the arm each wing's servo turns.
+    Position input (``rotary-position``): a servo holds it; the stroke comes from the
+    drive (``prescribed-stroke``)."""
+
+    type: Literal["tec-linkage"]
+    shaft_length: Quantity("length", gt=0)
+    design_twist: Quantity("angle", gt=0)
+    theta1: Quantity("angle", gt=0)
+    theta2: Quantity("angle", gt=0)
+    shaft_spacing: Quantity("length", gt=0) = "15 mm"
+    arm: Literal["pitch-yaw", "roll"] = "pitch-yaw"
+
+    input: ClassVar[str] = "rotary-position"
+    rotation_coordinates_optional: ClassVar[bool] = False
+
+    @property
+    def arm_name(self) -> str:
+        """The arm in :class:`TECLinkage` spelling (``"pitch_yaw"`` or ``"roll"``)."""
+        return self.arm.replace("-", "_")
+
+    def linkage(self, turning_limit: float, key: str = "transmission"):
+        """The linkage, checked to assemble with arm angles within ``turning_limit`` [rad]
+        (AssemblyError naming the key)."""
+        from wingbeat.mechanisms.tec_linkage import TECLinkage
+
+        with under(key):
+            tec = TECLinkage(shaft_length=self.shaft_length, design_twist=self.design_twist,
+                             theta1=self.theta1, theta2=self.theta2,
+                             shaft_spacing=self.shaft_spacing)  # fmt: skip
+        tec.check_assembly(turning_limit=turning_limit, key=key)
+        return tec

@@ -1,0 +1,189 @@
+"""Case ``tec-free-play``: Choi, *Integrated design of tailless FWMAV with free play*.
+
+The design is ``tec_free_play.toml`` next to this file (what is assumed, read or
+calibrated, and why, is written there). This module holds only the thesis's published
+values and builds the "thesis vs wingbeat" rows from library results, and
+:func:`calibrate`, the rerunnable calibration of the wings' root stiffness.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wingbeat.cases.apparatus import Row
+from wingbeat.studies.calibration import CalibratedKey
+
+PAPER = {
+    "r1_mm": 8.2,
+    "r2_mm": 8.3,
+    "h1_mm": 17.6,
+    "h2_mm": 33.3,
+    "h3_mm": 5.4,
+    "free_play_mm_initial": 2.6,
+    "free_play_mm_optimised": 0.9,
+    "servo_backlash_deg": 3.0,
+    "thrust_gf_24hz_thesis": 6.0,
+    "thrust_gf_24hz_fsi": 6.4,
+    "thrust_gf_11p4hz_measured": 18.84,
+    "thrust_gf_11p4hz_computed": 17.54,
+    "roll_moment_N_mm": 1.5,
+    "yaw_moment_N_mm": 2.2,
+    "pitch_moment_N_mm": 3.6,
+    "pitch_moment_N_mm_conclusion": 2.6,
+    "twist_input_deg": 9.0,
+}
+
+#: The mid-stroke angle of attack the root stiffness is calibrated to (not the thesis's:
+#: it does not print its wing's pitch; a typical flapping-wing value).
+TARGET_AOA_DEG = 45.0
+
+#: The design-file keys :func:`calibrate` solves for, in the order of its ``params``.
+CALIBRATED = (
+    CalibratedKey("wings.rotation.hinge_stiffness", "N*m/rad", "mN*m/rad", 5),
+    CalibratedKey('variants.test_wing.set."wings.rotation.hinge_stiffness"', "N*m/rad",
+                  "mN*m/rad", 5),
+)  # fmt: skip
+
+_DIM_TOL_MM = 0.1  # the issue's tolerance on Table 2.1 (its values are printed to 0.1 mm)
+_FREE_PLAY_TOL_MM = 0.15
+_RIGID_NOTE = "rigid quasi-steady wing (not the thesis's flexible beam + Peters)"
+
+
+def _within(value, target, tol):
+    return "match" if np.isfinite(value) and abs(value - target) <= tol else "miss"
+
+
+def _ratio_verdict(value, target, rel=0.25):
+    if not np.isfinite(value):
+        return "miss"
+    return "agrees" if abs(value - target) <= rel * abs(target) else "miss"
+
+
+def comparison(run) -> list[Row]:
+    """Thesis-vs-wingbeat rows for every number the thesis states (and the calibration)."""
+    from wingbeat.reports.tec_vehicle import summary
+
+    s = summary(run)
+    rows = []
+    tec = s.get("tec")
+    if tec is not None:
+        for k, label in (("r1", "rolling linkage r1"), ("r2", "pitching-yawing linkage r2"),
+                         ("h1", "upper actuator to main wing axis h1"),
+                         ("h2", "lower actuator to main wing axis h2"),
+                         ("h3", "multi-DOF link h3")):  # fmt: skip
+            v = tec[f"{k}_mm"]
+            rows.append(Row(f"TEC {label} (Table 2.1)", f"{PAPER[k + '_mm']:g}", f"{v:.3f}", "mm",
+                            _within(v, PAPER[k + "_mm"], _DIM_TOL_MM),
+                            "SLSQP optimum, |r1 - r2| < 0.1 mm; within 0.1 mm"))  # fmt: skip
+        rows.append(Row("optimum arm angles θ1, θ2", "not printed (Fig. 2.8 cross)",
+                        f"{tec['theta1_deg']:.2f}, {tec['theta2_deg']:.2f}", "deg", "not stated",
+                        f"dense grid: {tec['grid_theta1_deg']:.2f}, {tec['grid_theta2_deg']:.2f}; "
+                        "θ2 on the 60° limit"))  # fmt: skip
+        for k, label, note in (
+            ("initial", "free play at the wing root, initial design",
+             "servo on the main shaft: 25 mm × 6° (±3°)"),
+            ("optimised", "free play at the wing root, optimised design",
+             "the longer arm r2 × 6°"),
+        ):  # fmt: skip
+            v = tec[f"free_play_mm_{k}"]
+            rows.append(Row(label, f"{PAPER['free_play_mm_' + k]:g}", f"{v:.3f}", "mm",
+                            _within(v, PAPER["free_play_mm_" + k], _FREE_PLAY_TOL_MM), note))  # fmt: skip
+    trials = s["trials"]
+    aoa = [np.mean([t["mid_stroke_angle_of_attack_deg_left"] or np.nan,
+                    t["mid_stroke_angle_of_attack_deg_right"] or np.nan])
+           for t in trials.values()]  # fmt: skip
+    rows.append(Row("mid-stroke angle of attack (design; test wing)", "not printed",
+                    "; ".join(f"{a:.2f}" for a in aoa), "deg", "calibrated",
+                    f"root stiffness calibrated to {TARGET_AOA_DEG:g}° (wingbeat calibrate "
+                    "tec-free-play)"))  # fmt: skip
+    design = trials.get("design")
+    if design is not None:
+        v = design["thrust_gf"] or float("nan")
+        rows.append(Row("thrust at 24 Hz, ±82°, 70 mm wing", "6.0 (thesis); 6.4 (3-D FSI)",
+                        f"{v:.2f}", "gf", _ratio_verdict(v, PAPER["thrust_gf_24hz_thesis"]),
+                        _RIGID_NOTE + "; within 25 % counts as agreement"))  # fmt: skip
+    test = trials.get("test_wing")
+    if test is not None:
+        v = test["thrust_gf"] or float("nan")
+        rows.append(Row("thrust at 11.4 Hz, ±82°, 125 mm test wing",
+                        "18.84 (measured); 17.54 (thesis)", f"{v:.2f}", "gf",
+                        _ratio_verdict(v, PAPER["thrust_gf_11p4hz_measured"]),
+                        _RIGID_NOTE + "; chord 57 mm assumed"))  # fmt: skip
+    cm = s.get("control_moment_N_mm")
+    if cm is not None:
+        for name in ("roll", "yaw", "pitch"):
+            if name not in cm:
+                continue
+            v = abs(cm[name]) if cm[name] is not None else float("nan")
+            paper = f"{PAPER[name + '_moment_N_mm']:g}"
+            if name == "pitch":
+                paper += " (2.6 in the conclusion)"
+            rows.append(Row(f"{name} moment, 9° input, 11.4 Hz (Table 3.5)", paper, f"{v:.3f}",
+                            "N·mm", _ratio_verdict(v, PAPER[name + "_moment_N_mm"], 0.5),
+                            _moment_note(name)))  # fmt: skip
+    fp = s.get("free_play")
+    if fp is not None:
+        for key, modes in fp.items():
+            twist = key.removeprefix("twist_").replace("deg", "°")
+            tec, ini = modes["free_play"], modes["initial_design"]
+            rows.append(Row(f"free play at the wing root, ±, twist {twist} (TEC; initial design)",
+                            "not printed", f"{tec['root_band_deg']:.3f}; {ini['root_band_deg']:.3f}",
+                            "deg", "reported", "servo ±3° through the linkage's gain dχ/dθ"))  # fmt: skip
+            rows.append(Row(f"wing pitch wander from free play, RMS, twist {twist} (TEC; initial)",
+                            "optimised TEC reduces it",
+                            f"{tec['pitch_deviation_rms_deg']:.3f}; {ini['pitch_deviation_rms_deg']:.3f}",
+                            "deg", "met" if tec["pitch_deviation_rms_deg"] < ini["pitch_deviation_rms_deg"] else "miss",
+                            "|ψ − ψ without free play| over the steady cycle"))  # fmt: skip
+    return rows
+
+    return rows
+
+
+def _moment_note(name: str) -> str:
+    what = {
+        "roll": "input read as one wing twisted: a rigid wing's lift changes only to second "
+        "order in its root twist, so the model's roll is small; the thesis twists a "
+        "flexible wing",
+        "yaw": "opposite twists: fore-aft forces in opposite directions on the two wings",
+        "pitch": "equal twists: both fore-aft forces one way, 10 mm above the centre of mass "
+        "(assumed)",
+    }[name]
+    return what + "; within 50 % counts as agreement"
+
+
+def calibrate(resolved=None, verbose=True):
+    """Calibrate each wing's root stiffness (the design's and the test wing's) so its
+    mid-stroke angle of attack is :data:`TARGET_AOA_DEG` at zero twist, with
+    :func:`wingbeat.studies.tec_vehicle.calibrate_root_stiffness` (Brent on ``log k``).
+    Returns a :class:`~wingbeat.studies.calibration.Calibration` (params in the order of
+    :data:`CALIBRATED`). About a minute on 2 cores (``wingbeat calibrate tec-free-play``)."""
+    from wingbeat.cases import CASES
+    from wingbeat.design.load import load_design
+    from wingbeat.studies.calibration import Calibration
+    from wingbeat.studies.tec_vehicle import calibrate_root_stiffness, trial_designs
+
+    if resolved is None:
+        resolved = load_design(CASES["tec-free-play"].design_path)
+    target = np.radians(TARGET_AOA_DEG)
+    params, metrics, messages, ok = [], [], [], True
+    for name, _, trial in trial_designs(resolved):
+        k0 = trial.design.wings.rotation.hinge_stiffness
+        k, achieved, msg, good = calibrate_root_stiffness(trial, target, k0)
+        if verbose:
+            print(f"{name}: root stiffness {k * 1e3:.5f} mN*m/rad, mid-stroke angle of attack "
+                  f"{np.degrees(achieved):.3f} deg ({msg})")  # fmt: skip
+        params.append(k)
+        metrics.append(achieved)
+        messages.append(f"{name}: {msg}")
+        ok = ok and good
+    return Calibration(params=np.asarray(params), metrics=np.asarray(metrics),
+                       targets=np.full(len(params), target), success=ok,
+                       message="; ".join(messages))  # fmt: skip
+
+
+def calibration_note(result) -> str:
+    """What the calibration achieved, for the calibrated file's header and the CLI."""
+    got = ", ".join(f"{np.degrees(a):.2f}" for a in result.metrics)
+    return (f"calibrated by `wingbeat calibrate tec-free-play`: mid-stroke angle of attack "
+            f"{got} deg (target {TARGET_AOA_DEG:g}) for the design and the test wing "
+            f"({result.message})")  # fmt: skip

@@ -1,0 +1,316 @@
+"""Reports of a prescribed-stroke TEC vehicle run: summary, figures and netCDF datasets.
+
+Everything here reads a :class:`~wingbeat.studies.tec_vehicle.TECRun`; nothing here
+calls a solver. Display units, the thesis's: mm for the linkage and the free play, deg
+for angles, gf for thrust and every force, N·mm for moments, Hz, mW.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from wingbeat.studies.tec_vehicle import (  # noqa: E402
+    G0,
+    PITCH_B,
+    ROLL_B,
+    YAW_B,
+    SteadyCycle,
+    TECRun,
+)
+
+__all__ = ["MODEL", "datasets", "figures", "frequency_key", "summary"]
+
+GF = 1e3 / G0  # N -> gf
+N_MM = 1e3  # N m -> N mm
+AXES = {"roll": ROLL_B, "pitch": PITCH_B, "yaw": YAW_B}
+AXIS_NAMES = ("x_B", "y_B", "z_B")
+
+
+def MODEL(r: TECRun) -> str:  # noqa: N802  (a label, read like a constant)
+    """One line naming the model that produced the run's forces and moments."""
+    d = r.resolved.design
+    return (f"rigid wing pitching on a root spring (calibrated), quasi-steady blade element "
+            f"({d.aerodynamics.coefficients}), prescribed ±{np.degrees(d.drive.amplitude):g}° "
+            "sinusoidal stroke; not the thesis's flexible beam + Peters unsteady model")  # fmt: skip
+
+
+def _f(x, nd=4):
+    x = float(x)
+    return round(x, nd) if np.isfinite(x) else None
+
+
+def frequency_key(hz: float) -> str:
+    """``24.0 -> "24hz"``, ``11.4 -> "11p4hz"`` (the summary's thrust keys)."""
+    return f"{hz:g}".replace(".", "p") + "hz"
+
+
+def _cycle_summary(c: SteadyCycle) -> dict:
+    aoa = np.degrees(c.mid_stroke_angle_of_attack)
+    amp = np.degrees(c.pitch_amplitude)
+    return {
+        "converged": bool(c.success),
+        "message": c.solution.message,
+        "thrust_gf": _f(c.thrust * GF, 3),
+        "mid_stroke_angle_of_attack_deg_left": _f(aoa[0], 2),
+        "mid_stroke_angle_of_attack_deg_right": _f(aoa[1], 2),
+        "pitch_amplitude_deg_left": _f(amp[0], 2),
+        "pitch_amplitude_deg_right": _f(amp[1], 2),
+        "mean_stroke_power_mW": _f(c.mean_stroke_power * 1e3, 4),
+        "max_floquet_multiplier": _f(c.solution.max_multiplier, 5),
+    }
+
+
+def summary(r: TECRun) -> dict:
+    """JSON-able summary (display units; every block names the model behind it)."""
+    d = r.resolved.design
+    out = {"case": d.meta.name, "design": r.resolved.source, "converged": r.success,
+           "model": MODEL(r)}  # fmt: skip
+    trials = {}
+    for name, c in r.trials.items():
+        trial = r.designs[name]
+        block = {"label": r.labels[name], "frequency_hz": trial.design.drive.frequency,
+                 "span_mm": _f(trial.design.wings.span * 1e3, 3)}  # fmt: skip
+        block.update(_cycle_summary(c))
+        trials[name] = block
+    out["trials"] = trials
+    out["thrust_gf"] = {frequency_key(t["frequency_hz"]): t["thrust_gf"] for t in trials.values()}
+    out["thrust_gf"]["model"] = MODEL(r)
+    if r.optimum is not None:
+        o = r.optimum
+        lk = o.linkage
+        dims = {k: _f(getattr(lk, k) * 1e3, 3) for k in ("r1", "r2", "h1", "h2", "h3")}
+        backlash = d.actuator.backlash
+        out["tec"] = {
+            **{f"{k}_mm": v for k, v in dims.items()},
+            "theta1_deg": _f(np.degrees(o.theta1), 3),
+            "theta2_deg": _f(np.degrees(o.theta2), 3),
+            "free_play_mm_initial": _f(r.free_play_map.initial_free_play * 1e3, 3),
+            "free_play_mm_optimised": _f(lk.free_play_at_root(backlash) * 1e3, 3),
+            "optimiser": o.message,
+            "grid_theta1_deg": _f(np.degrees(r.grid.best_theta[0]), 3),
+            "grid_theta2_deg": _f(np.degrees(r.grid.best_theta[1]), 3),
+            "model": "thesis eqs. (1)-(8), SLSQP on JAX gradients, |r1 - r2| < "
+            f"{d.studies.tec_linkage.max_length_difference * 1e3:g} mm, arm angles ≤ "
+            f"{np.degrees(d.actuator.angle_range):g}°; free play = arm × full backlash band",
+        }
+    if r.free_play is not None:
+        fp = {}
+        for twist, modes in r.free_play.cycles.items():
+            key = f"twist_{np.degrees(twist):g}deg"
+            fp[key] = {}
+            for mode, c in modes.items():
+                b = _cycle_summary(c)
+                asym = c.half_wave_asymmetry
+                b["half_wave_asymmetry_Fx"] = _f(asym[0], 5)
+                b["half_wave_asymmetry_Fz"] = _f(asym[2], 5)
+                b["root_band_deg"] = _f(np.degrees(c.root_band[1]), 4)
+                if mode != "no_free_play":
+                    rms, peak = r.free_play.pitch_deviation(twist, mode)
+                    added = r.free_play.added_harmonics(twist, mode) * GF
+                    b["pitch_deviation_rms_deg"] = _f(np.degrees(rms), 4)
+                    b["pitch_deviation_max_deg"] = _f(np.degrees(peak), 4)
+                    b["added_harmonics_gf_Fx"] = _f(added[0], 5)
+                    b["added_harmonics_gf_Fz"] = _f(added[2], 5)
+                fp[key][mode] = b
+        out["free_play"] = fp
+    if r.moments is not None:
+        m = r.moments
+        out["control_moment_N_mm"] = {n: _f(m.moment(n)[AXES[n]] * N_MM, 4)
+                                      for n in m.cycles if n in AXES}  # fmt: skip
+        out["control_moment_N_mm"]["trial"] = m.trial
+        out["control_moment_N_mm"]["twist_deg"] = _f(np.degrees(m.twist), 3)
+        out["control_moment_N_mm"]["model"] = MODEL(r)
+        out["control_moment_vectors_N_mm"] = {
+            n: {a: _f(v * N_MM, 4) for a, v in zip(AXIS_NAMES, m.moment(n), strict=True)}
+            for n in m.cycles
+        }
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# datasets
+# ----------------------------------------------------------------------------------------
+def _cycle_dataset(c: SteadyCycle, attrs: dict) -> xr.Dataset:
+    t = c.time
+    wing = ["left", "right"]
+    axis = list(AXIS_NAMES)
+    units = {"phi": "rad", "psi": "rad", "phi_dot": "rad/s", "psi_dot": "rad/s",
+             "shaft_twist": "rad", "servo_angle": "rad", "root_moment": "N m",
+             "servo_torque": "N m", "stroke_torque": "N m", "angle_of_attack": "rad",
+             "root_band": "rad"}  # fmt: skip
+    data = {k: (("time", "wing"), c.outputs[k], {"units": u}) for k, u in units.items()}
+    data["force_B"] = (("time", "wing", "axis"), c.force_B, {"units": "N"})
+    data["torque_B"] = (("time", "wing", "axis"), c.torque_B,
+                        {"units": "N m", "about": "each shoulder"})  # fmt: skip
+    data["moment_cm_B"] = (("time", "axis"), c.moment_cm_B,
+                           {"units": "N m", "about": "centre of mass"})  # fmt: skip
+    ds = xr.Dataset(data, coords={"time": ("time", t, {"units": "s"}), "wing": wing, "axis": axis})
+    ds.attrs.update(attrs)
+    ds.attrs.update(c.solution.status_attrs() if hasattr(c.solution, "status_attrs") else {})
+    ds.attrs["period_s"] = float(c.solution.period)
+    ds.attrs["thrust_N"] = float(c.thrust)
+    return ds
+
+
+def datasets(r: TECRun) -> dict[str, xr.Dataset]:
+    """``cycle_<trial>``, ``free_play_<twist>_<mode>``, ``control_<input>``, ``tec_linkage``
+    and ``tec_grid`` (SI, ``units`` attributes)."""
+    from wingbeat import __version__
+
+    base = {"design": r.resolved.source, "wingbeat_version": __version__, "model": MODEL(r)}
+    out = {}
+    for name, c in r.trials.items():
+        out[f"cycle_{name}"] = _cycle_dataset(c, {**base, "trial": name})
+    if r.free_play is not None:
+        for twist, modes in r.free_play.cycles.items():
+            for mode, c in modes.items():
+                tag = f"{np.degrees(twist):g}deg".replace(".", "p").replace("-", "m")
+                out[f"free_play_{tag}_{mode}"] = _cycle_dataset(
+                    c, {**base, "twist_rad": float(twist), "mode": mode})  # fmt: skip
+    if r.moments is not None:
+        m = r.moments
+        names = list(m.cycles)
+        ds = xr.Dataset(
+            {"moment_cm_B": (("input", "axis"), np.stack([m.moment(n) for n in names]),
+                             {"units": "N m", "about": "centre of mass, minus the neutral cycle"}),
+             "left_multiplier": (("input",), [m.multipliers[n][0] for n in names]),
+             "right_multiplier": (("input",), [m.multipliers[n][1] for n in names])},
+            coords={"input": names, "axis": list(AXIS_NAMES)},
+        )  # fmt: skip
+        ds.attrs.update(base, trial=m.trial, twist_rad=float(m.twist))
+        out["control_moments"] = ds
+    if r.optimum is not None:
+        out["tec_linkage"] = r.optimum.to_xarray().assign_attrs(base)
+        out["tec_grid"] = r.grid.to_xarray().assign_attrs(base)
+        out["tec_free_play_map"] = r.free_play_map.to_xarray().assign_attrs(base)
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# figures
+# ----------------------------------------------------------------------------------------
+def figures(r: TECRun) -> dict[str, plt.Figure]:
+    """The thesis-like figures: the linkage contour (Fig. 2.8) and free-play map, thrust
+    histories (Figs. 3.7, 3.11), twist with and without free play, the force spectrum,
+    and the control moments (Table 3.5)."""
+    figs = {"thrust_history": _fig_thrust(r)}
+    if r.optimum is not None:
+        from wingbeat.reports.tec_design import free_play_figure, tec_contour_figure
+
+        figs["tec_contour"] = tec_contour_figure(r.grid, r.optimum)
+        figs["free_play_map"] = free_play_figure(r.free_play_map)
+    if r.free_play is not None:
+        figs["twist_free_play"] = _fig_twist(r)
+        figs["force_spectrum"] = _fig_spectrum(r)
+    if r.moments is not None:
+        figs["control_moments"] = _fig_moments(r)
+    return figs
+
+
+def _phase(c: SteadyCycle):
+    return c.time / c.solution.period
+
+
+def _fig_thrust(r: TECRun):
+    fig, ax = plt.subplots(figsize=(7, 3.6), layout="constrained")
+    for k, (name, c) in enumerate(r.trials.items()):
+        fz = c.force_B[:, :, 2].sum(axis=1) * GF
+        ax.plot(
+            _phase(c), fz, color=f"C{k}", label=f"{r.labels[name]} (mean {c.thrust * GF:.2f} gf)"
+        )
+        ax.axhline(c.thrust * GF, color=f"C{k}", ls=":", lw=1)
+    ax.axhline(0, color="0.6", lw=0.8)
+    ax.set_xlabel("time [wingbeat periods]")
+    ax.set_ylabel("vertical force, both wings [gf]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title("Thrust over one steady cycle (rigid quasi-steady wing)", fontsize=10)
+    return fig
+
+
+_MODE_STYLE = {
+    "no_free_play": ("k", "--", "no free play"),
+    "free_play": ("C0", "-", "free play through the optimised TEC"),
+    "initial_design": ("C3", "-", "free play, servo on the main shaft (initial design)"),
+}
+
+
+def _fig_twist(r: TECRun):
+    cyc = r.free_play.cycles
+    fig, axes = plt.subplots(len(cyc), 2, figsize=(11, 2.9 * len(cyc)), sharex=True,
+                             layout="constrained", squeeze=False)  # fmt: skip
+    band = np.degrees(r.resolved.design.actuator.backlash)
+    for row, (twist, modes) in zip(axes, cyc.items(), strict=True):
+        ref = modes["no_free_play"].outputs["psi"][:, 1]
+        for mode, c in modes.items():
+            color, style, label = _MODE_STYLE[mode]
+            psi = c.outputs["psi"][:, 1]
+            row[0].plot(_phase(c), np.degrees(psi), style, color=color, lw=1.2, label=label)
+            if mode != "no_free_play":
+                row[1].plot(_phase(c), np.degrees(psi - ref), style, color=color, lw=1.2,
+                            label=label)  # fmt: skip
+        row[0].set_ylabel("wing pitch ψ [deg]")
+        row[1].set_ylabel("ψ − ψ without free play [deg]")
+        row[0].set_title(f"right wing, twist command {np.degrees(twist):g}°", fontsize=10)
+        row[1].set_title(f"what the ±{band:g}° servo free play changes", fontsize=10)
+        for ax in row:
+            ax.grid(alpha=0.3)
+            ax.axhline(0, color="0.6", lw=0.8)
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    for ax in axes[-1]:
+        ax.set_xlabel("time [wingbeat periods]")
+    return fig
+
+
+def _fig_spectrum(r: TECRun):
+    fp = r.free_play
+    cyc = fp.cycles
+    fig, axes = plt.subplots(len(cyc), 2, figsize=(11, 2.9 * len(cyc)), layout="constrained",
+                             squeeze=False)  # fmt: skip
+    k = np.arange(fp.harmonics + 1)
+    modes = fp.MODES
+    w = 0.8 / len(modes)
+    for row, (twist, cycles) in zip(axes, cyc.items(), strict=True):
+        for j, (axis, name) in enumerate(((0, "fore-aft F_x"), (2, "vertical F_z"))):
+            ax = row[j]
+            for m, mode in enumerate(modes):
+                color, _, label = _MODE_STYLE[mode]
+                amp = cycles[mode].force_spectrum(fp.harmonics)[:, axis] * GF
+                ax.bar(k + (m - (len(modes) - 1) / 2) * w, np.maximum(amp, 1e-9), w,
+                       color=color, label=label)  # fmt: skip
+            ax.set_yscale("log")
+            ax.set_ylim(bottom=1e-4)
+            ax.set_xticks(k)
+            ax.set_xlabel("harmonic of the flapping frequency")
+            ax.set_ylabel(f"{name} amplitude [gf]")
+            ax.set_title(f"both wings, twist command {np.degrees(twist):g}°", fontsize=10)
+            ax.grid(alpha=0.3, axis="y")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Airframe force spectrum: mirror-symmetric flapping puts F_x in odd and F_z in "
+                 "even harmonics; a twist command breaks that, free play adds to the higher ones",
+                 fontsize=10)  # fmt: skip
+    return fig
+
+
+def _fig_moments(r: TECRun):
+    m = r.moments
+    names = [n for n in ("roll", "pitch", "yaw") if n in m.cycles]
+    paper = {"roll": 1.5, "yaw": 2.2, "pitch": 3.6}
+    fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
+    x = np.arange(len(names))
+    ours = [abs(m.moment(n)[AXES[n]]) * N_MM for n in names]
+    ax.bar(x - 0.2, [paper[n] for n in names], 0.4, label="thesis (flexible beam, Peters)",
+           color="0.6")  # fmt: skip
+    ax.bar(x + 0.2, ours, 0.4, label="wingbeat (rigid, quasi-steady)", color="C0")
+    ax.set_xticks(x, [f"{n}\n(about {AXIS_NAMES[AXES[n]]})" for n in names])
+    ax.set_ylabel("|cycle-mean moment| [N·mm]")
+    ax.set_title(f"Control moments at {np.degrees(m.twist):g}° twist input ({r.labels[m.trial]})",
+                 fontsize=10)  # fmt: skip
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    return fig
