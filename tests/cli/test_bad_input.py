@@ -20,6 +20,7 @@ from wingbeat.cases import CASES
 
 APPARATUS = CASES["apparatus"].design_path.read_text()
 DRAG_PARITY = CASES["drag-parity"].design_path.read_text()
+TEC = CASES["tec-free-play"].design_path.read_text()
 WINGBEAT = shutil.which("wingbeat") or str(Path(sys.executable).with_name("wingbeat"))
 
 
@@ -108,7 +109,8 @@ BAD.update(
         ),
         "dp_variants_without_study": (
             _edit_dp("\n[studies.differential_lock]\n", "\n[studies]\n"),
-            r"^wingbeat: error: variants: variants are run by the differential-lock study only",
+            r"^wingbeat: error: variants: variants are run by the differential-lock and control-moment "
+            r"studies only",
         ),
         "dp_lock_study_on_locked": (
             _edit_dp('bar_half_length = "0.5 mm"', 'bar_half_length = "0.5 mm"\nlock = true'),
@@ -138,6 +140,58 @@ BAD.update(
             ),
             r"^wingbeat: error: transmission\.flexure: .*either stiffness or the flexure geometry",
         ),
+    }
+)
+
+
+def _edit_tec(old: str, new: str) -> str:
+    assert old in TEC, old
+    return TEC.replace(old, new, 1)
+
+
+BAD.update(
+    {
+        "tec_cannot_assemble": (
+            _edit_tec('theta1 = "31.925 deg"', 'theta1 = "5 deg"'),
+            r"^wingbeat: error: transmission\.h1: .*needs theta1 > theta3 = 10 deg",
+        ),
+        "tec_arm_past_limit": (
+            _edit_tec('theta2 = "60 deg"', 'theta2 = "70 deg"'),
+            r"^wingbeat: error: transmission\.theta2: .*beyond its turning limit \(got 70 deg",
+        ),
+        "tec_free_play_wider_than_range": (
+            _edit_tec('backlash = "3 deg"', 'backlash = "70 deg"'),
+            r"^wingbeat: error: actuator\.backlash: is free play wider than the servo range "
+            r"±60 deg.*\(got '70 deg'\)",
+        ),
+        "tec_twist_past_servo_limit": (
+            _edit_tec('frequency = "24 Hz"', 'frequency = "24 Hz"\ntwist_left = "12 deg"'),
+            r"^wingbeat: error: drive\.twist_left: needs a servo angle past the servo's ±60 deg "
+            r"limit .*a twist within ±10\.00 deg",
+        ),
+        "tec_study_twist_past_limit": (
+            _edit_tec('twist = "9 deg"\ntrial', 'twist = "12 deg"\ntrial'),
+            r"^wingbeat: error: studies\.control_moments\.inputs\.roll: is a twist command past",
+        ),
+        "tec_unknown_trial": (
+            _edit_tec('trial = "test_wing"', 'trial = "nope"'),
+            r"^wingbeat: error: studies\.control_moments\.trial: no such trial .*\"test_wing\"",
+        ),
+        "tec_negative_inertia": (
+            _edit_tec('output_inertia = "190 g*cm**2"', 'output_inertia = "-190 g*cm**2"'),
+            r"^wingbeat: error: actuator\.output_inertia: must be greater than 0",
+        ),
+        "tec_servo_on_a_crank": (
+            APPARATUS.replace(
+                APPARATUS[APPARATUS.index("[actuator]") : APPARATUS.index("[actuator.gear_train]")],
+                TEC[TEC.index("[actuator]") : TEC.index("# The TEC linkage")],
+                1,
+            ).replace(
+                APPARATUS[APPARATUS.index("[actuator.gear_train]") : APPARATUS.index("# Wing:")], ""
+            ),
+            r"^wingbeat: error: actuator\.type: has a rotary-position output; a crank-slider "
+            r"transmission needs a rotary input",
+        ),  # fmt: skip
     }
 )
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from wingbeat.actuators.dc_motor import DCMotor, GearedMotor
 from wingbeat.actuators.piezo import LinearPiezoActuator
@@ -109,16 +109,23 @@ class ServoTable(Strict):
 
     output: ClassVar[str] = "rotary-position"
 
-    @model_validator(mode="after")
-    def _band_inside_range(self):
-        if self.angle_range > np.pi:
-            raise ValueError("angle_range is the half travel: at most 180 deg")
-        if self.backlash >= self.angle_range:
+    @field_validator("angle_range")
+    @classmethod
+    def _half_travel(cls, value):
+        if value > np.pi:
+            raise ValueError("angle_range is the half travel (±): at most 180 deg")
+        return value
+
+    @field_validator("backlash")
+    @classmethod
+    def _band_inside_range(cls, value, info):
+        rng = info.data.get("angle_range")
+        if rng is not None and value >= rng:
             raise ValueError(
-                f"backlash ±{np.degrees(self.backlash):g} deg is free play wider than the "
-                f"servo range ±{np.degrees(self.angle_range):g} deg; it must be narrower"
+                f"is free play wider than the servo range ±{np.degrees(rng):g} deg; it must "
+                "be narrower"
             )
-        return self
+        return value
 
     def build(self) -> BacklashServo:
         """The numerical servo."""
