@@ -16,8 +16,9 @@ Per wing, with ``χ(θ)`` the main-shaft twist the linkage gives for servo angle
 
 - **root moment** on the wing about ``x_W``: ``M = B(χ + ψ_0 − ψ, χ̇ − ψ̇)``, the
   backlash law of :func:`~wingbeat.actuators.servo.backlash_torque` with half-width
-  ``δ_χ = g·δ`` (the servo's backlash δ carried to the shaft), stiffness
-  ``k = (1/k_root + g²/k_c)⁻¹`` (the wing's ``hinge_stiffness`` k_root — the root's
+  ``δ_χ = |g_0|·δ`` (the servo's backlash δ carried to the shaft with the gain ``g_0``
+  at the commanded servo angle, where the servo stays), stiffness
+  ``k = (1/k_root + g_0²/k_c)⁻¹`` (the wing's ``hinge_stiffness`` k_root — the root's
   torsional stiffness — in series with the servo's gear contact k_c carried to the
   shaft; the linkage itself is rigid) and the servo's contact damping. With no backlash it is the linear
   spring ``k (χ + ψ_0 − ψ)``: a passive hinge whose rest angle the servo sets.
@@ -218,18 +219,20 @@ class PrescribedStrokeSystem(eqx.Module):
     # -- the pitch control ----------------------------------------------------------------
     def root_moments(self, y):
         """Moment of each root on its wing about ``x_W`` [N m] (positive raises ψ), the
-        shaft twist χ [rad] and the linkage gain ``g = dχ/dθ`` [-], each (n_wings,)."""
+        shaft twist χ [rad] and the linkage gain ``g = dχ/dθ`` [-] at the servo's angle,
+        each (n_wings,)."""
         psi, theta, psid, thetad = self._split(y)
         chi, g = self.pitch.twist(theta)
         s = self.pitch.servo
         rest = jnp.stack([w.hinge_rest_angle for w in self.wings])
         k_root = jnp.stack([w.hinge_stiffness for w in self.wings])
-        # the root in series with the gear contact, carried to the shaft (stiffness / g²)
-        k = 1.0 / (1.0 / k_root + g**2 / s.contact_stiffness)
-        half = jnp.abs(g) * s.backlash
-        # smoothing carried to the shaft like the band itself (a fixed fraction of it);
-        # the servo's own smoothing if it has no backlash (then the law is linear anyway)
-        eps = jnp.abs(g) * s.smoothing
+        # band, smoothing and gear contact are carried to the shaft with the linkage gain
+        # at the commanded angle (the servo stays near it): constant parameters, so the
+        # law is the gradient of k E_dz(χ(θ) + ψ0 − ψ) and does no work over a cycle
+        _, g0 = self.pitch.twist(self.pitch.command)
+        k = 1.0 / (1.0 / k_root + g0**2 / s.contact_stiffness)
+        half = jnp.abs(g0) * s.backlash
+        eps = jnp.abs(g0) * s.smoothing
         m = backlash_torque(chi + rest - psi, g * thetad - psid, half, k,
                             s.contact_damping, eps)  # fmt: skip
         return m, chi, g
@@ -309,7 +312,7 @@ class PrescribedStrokeSystem(eqx.Module):
         tau = jax.vmap(s.motor_torque)(self.pitch.command, theta, thetad)
         return {"phi": a[:, 0], "psi": a[:, 1], "phi_dot": ad[:, 0], "psi_dot": ad[:, 1],
                 "shaft_twist": chi, "servo_angle": theta, "root_moment": m_root,
-                "root_band": jnp.abs(g) * s.backlash,
+                "root_band": jnp.abs(self.pitch.twist(self.pitch.command)[1]) * s.backlash,
                 "servo_torque": tau, "stroke_torque": self.stroke_torques(t, y),
                 "angle_of_attack": jnp.pi / 2 - jnp.abs(a[:, 1])}  # fmt: skip
 

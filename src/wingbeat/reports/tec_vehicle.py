@@ -291,9 +291,9 @@ def _fig_spectrum(r: TECRun):
             ax.set_title(f"both wings, twist command {np.degrees(twist):g}°", fontsize=10)
             ax.grid(alpha=0.3, axis="y")
     axes[0, 0].legend(fontsize=7)
-    fig.suptitle("Airframe force spectrum: mirror-symmetric flapping puts F_x in odd and F_z in "
-                 "even harmonics; a twist command breaks that, free play adds to the higher ones",
-                 fontsize=10)  # fmt: skip
+    fig.suptitle("Airframe force spectrum. Mirror-symmetric flapping puts F_x in odd and F_z in "
+                 "even harmonics;\na twist command breaks that, and free play adds to the "
+                 "higher harmonics", fontsize=10)  # fmt: skip
     return fig
 
 
@@ -307,6 +307,9 @@ def _fig_moments(r: TECRun):
     ax.bar(x - 0.2, [paper[n] for n in names], 0.4, label="thesis (flexible beam, Peters)",
            color="0.6")  # fmt: skip
     ax.bar(x + 0.2, ours, 0.4, label="wingbeat (rigid, quasi-steady)", color="C0")
+    if "pitch" in names:  # the thesis's conclusion prints 2.6 for pitch, Table 3.5 3.6
+        ax.plot([names.index("pitch") - 0.2], [2.6], "k_", ms=22, mew=2,
+                label="thesis conclusion (pitch 2.6)")  # fmt: skip
     ax.set_xticks(x, [f"{n}\n(about {AXIS_NAMES[AXES[n]]})" for n in names])
     ax.set_ylabel("|cycle-mean moment| [N·mm]")
     ax.set_title(f"Control moments at {np.degrees(m.twist):g}° twist input ({r.labels[m.trial]})",

@@ -1,0 +1,144 @@
+"""Validation of the ``tec-free-play`` case against Choi's thesis (Table 2.1, the free-play
+figures, Table 3.5, the thrusts) through the CLI.
+
+Runs ``wingbeat run tec-free-play --json`` once (in this process, through the CLI's
+``main()``, so it shares the compiled steady-state solve with the unit tests) and checks
+the summary, the comparison table and the written files. The linkage is checked against
+the thesis within the issue's tolerances (0.1 mm, 0.15 mm) and against an independent
+dense grid; the vehicle's numbers are checked for what the model must get right
+(calibration held, symmetries, free play reduced by the optimised linkage) and the
+thesis's values are checked to be reported beside them, misses included.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from conftest import run_cli
+from wingbeat.cases.tec_free_play import PAPER, TARGET_AOA_DEG
+
+VERDICTS = {"match", "miss", "agrees", "met", "calibrated", "reported", "not stated"}
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tec")
+    proc = run_cli(["run", "tec-free-play", "--json", "--out", str(out / "o")], out)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout), out / "o"
+
+
+def test_linkage_reproduces_table_2_1_and_the_grid(run):
+    s, _ = run
+    tec = s["tec"]
+    for k in ("r1", "r2", "h1", "h2", "h3"):
+        assert abs(tec[f"{k}_mm"] - PAPER[f"{k}_mm"]) <= 0.1, k
+    # an independent check: the best feasible point of the dense grid (0.25 deg steps)
+    step = (60.0 - 5.0) / 220
+    assert abs(tec["theta1_deg"] - tec["grid_theta1_deg"]) <= step
+    assert abs(tec["theta2_deg"] - tec["grid_theta2_deg"]) <= step
+    assert tec["theta2_deg"] == pytest.approx(60.0, abs=1e-6)  # on the turning limit
+    # the free play: arm x the full +-3 deg band, initial (arm = the 25 mm main shaft)
+    assert tec["free_play_mm_initial"] == pytest.approx(25.0 * np.radians(6.0), abs=1e-3)
+    assert abs(tec["free_play_mm_initial"] - PAPER["free_play_mm_initial"]) <= 0.15
+    assert tec["free_play_mm_optimised"] == pytest.approx(tec["r2_mm"] * np.radians(6.0), abs=1e-3)
+    assert abs(tec["free_play_mm_optimised"] - PAPER["free_play_mm_optimised"]) <= 0.15
+
+
+def test_calibrated_root_stiffness_holds_45_deg_at_mid_stroke(run):
+    s, _ = run
+    assert s["converged"] is True
+    for name in ("design", "test_wing"):
+        t = s["trials"][name]
+        assert t["converged"], t["message"]
+        for side in ("left", "right"):
+            assert t[f"mid_stroke_angle_of_attack_deg_{side}"] == pytest.approx(
+                TARGET_AOA_DEG, abs=0.05
+            )
+        assert t["max_floquet_multiplier"] < 1.0  # a stable cycle
+        assert t["thrust_gf"] > 0
+    assert s["thrust_gf"]["24hz"] == s["trials"]["design"]["thrust_gf"]
+    assert s["thrust_gf"]["11p4hz"] == s["trials"]["test_wing"]["thrust_gf"]
+    assert "rigid" in s["thrust_gf"]["model"] and "not the thesis" in s["thrust_gf"]["model"]
+
+
+def test_control_moments_have_the_symmetries_of_their_inputs(run):
+    s, _ = run
+    v = s["control_moment_vectors_N_mm"]
+    scale = max(abs(x) for m in v.values() for x in m.values())
+    # equal twists (pitch): mirror-symmetric flapping, so no roll (x_B) or yaw (z_B)
+    assert abs(v["pitch"]["x_B"]) < 1e-9 * scale and abs(v["pitch"]["z_B"]) < 1e-9 * scale
+    # opposite twists (yaw): no roll and no pitch
+    assert abs(v["yaw"]["x_B"]) < 1e-9 * scale and abs(v["yaw"]["y_B"]) < 1e-9 * scale
+    assert abs(v["yaw"]["z_B"]) > 0.1 * scale
+    cm = s["control_moment_N_mm"]
+    assert cm["trial"] == "test_wing" and cm["twist_deg"] == pytest.approx(9.0)
+    assert cm["pitch"] == v["pitch"]["y_B"] and cm["yaw"] == v["yaw"]["z_B"]
+    assert cm["roll"] == v["roll"]["x_B"] and "model" in cm
+
+
+def test_the_optimised_linkage_reduces_what_free_play_does_to_the_wing(run):
+    s, _ = run
+    for key, twist in (("twist_0deg", 0.0), ("twist_9deg", 9.0)):
+        modes = s["free_play"][key]
+        tec, ini, none = modes["free_play"], modes["initial_design"], modes["no_free_play"]
+        assert none["root_band_deg"] == 0.0 and ini["root_band_deg"] == pytest.approx(3.0)
+        assert 0 < tec["root_band_deg"] < ini["root_band_deg"] / 3
+        assert 0 < tec["pitch_deviation_rms_deg"] < ini["pitch_deviation_rms_deg"] / 3
+        assert tec["added_harmonics_gf_Fz"] < ini["added_harmonics_gf_Fz"]
+        # the pitch wanders at most about as far as the band lets it
+        assert ini["pitch_deviation_max_deg"] < 2 * 3.0 + 1.0
+        for m in (tec, ini, none):
+            if twist == 0.0:  # mirror-symmetric, half-wave-symmetric flapping
+                assert m["half_wave_asymmetry_Fz"] < 1e-6 and m["half_wave_asymmetry_Fx"] < 1e-6
+            else:  # a twist command shifts the pitch: the half strokes differ
+                assert m["half_wave_asymmetry_Fz"] > 0.05
+    # the band through the linkage at zero twist: the servo's 3 deg times dχ/dθ at 0,
+    # i.e. the pitching-yawing lever r2 r1 / (r1 + h3) over the main shaft r3 = 25 mm
+    t = s["tec"]
+    lever = t["r2_mm"] * t["r1_mm"] / (t["r1_mm"] + t["h3_mm"])
+    band = s["free_play"]["twist_0deg"]["free_play"]["root_band_deg"]
+    assert band == pytest.approx(3.0 * lever / 25.0, rel=2e-3)
+
+
+def test_comparison_table_reports_every_thesis_number(run):
+    s, _ = run
+    assert s["paper"] == {k: (float(v) if v is not None else None) for k, v in PAPER.items()}
+    rows = {r["quantity"]: r for r in s["comparison"]}
+    assert all(r["verdict"] in VERDICTS for r in rows.values()), {
+        r["verdict"] for r in rows.values()
+    }
+    text = " ".join(rows)
+    for needle in ("Table 2.1", "initial design", "optimised design", "thrust at 24 Hz",
+                   "thrust at 11.4 Hz", "roll moment", "yaw moment", "pitch moment"):  # fmt: skip
+        assert needle in text, needle
+    for k in ("r1", "r2", "h1", "h2", "h3"):
+        row = next(r for q, r in rows.items() if q.startswith("TEC") and f" {k} " in q)
+        assert row["verdict"] == "match"
+    # the thesis's printed values stand beside wingbeat's, with the model that made ours
+    thrust = next(r for q, r in rows.items() if q.startswith("thrust at 24 Hz"))
+    assert "6.0" in thrust["paper"] and "6.4" in thrust["paper"] and "rigid" in thrust["note"]
+    pitch = next(r for q, r in rows.items() if q.startswith("pitch moment"))
+    assert "3.6" in pitch["paper"] and "2.6" in pitch["paper"]
+
+
+def test_written_files_reload_with_units(run):
+    _, out = run
+    names = {p.name for p in out.iterdir()}
+    for fig in ("tec_contour", "free_play_map", "thrust_history", "twist_free_play",
+                "force_spectrum", "control_moments"):  # fmt: skip
+        assert f"{fig}.png" in names and (out / f"{fig}.png").stat().st_size > 10_000
+    ds = xr.load_dataset(out / "cycle_design.nc", engine="h5netcdf")
+    assert ds["force_B"].attrs["units"] == "N" and ds["psi"].attrs["units"] == "rad"
+    assert ds.attrs["thrust_N"] > 0 and ds.sizes["wing"] == 2
+    tec = xr.load_dataset(out / "tec_linkage.nc", engine="h5netcdf")
+    assert len(tec.data_vars) > 0
+    cm = xr.load_dataset(out / "control_moments.nc", engine="h5netcdf")
+    assert set(cm["input"].values) == {"roll", "pitch", "yaw"}
+    assert cm["moment_cm_B"].attrs["units"] == "N m"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["case"] == "tec-free-play"
