@@ -166,9 +166,11 @@ def parse_quantity(text: object, dimension: str, key: str) -> float:
             try:
                 value = _magnitude(q, target, key, text)
             except pint.DimensionalityError:
-                raise DesignError(
-                    key, text, f"wrong units: {q.units:~} is not a {dimension}", _allowed(dimension)
-                ) from None
+                if q.dimensionless and not f"{q.units:~}":  # "80": a number in a string
+                    problem = f"a number without units is not a {dimension}"
+                else:
+                    problem = f"wrong units: {q.units:~} is not a {dimension}"
+                raise DesignError(key, text, problem, _allowed(dimension)) from None
     else:
         raise DesignError(key, text, "expected a quantity string", _allowed(dimension))
     if not math.isfinite(value):

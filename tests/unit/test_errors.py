@@ -52,3 +52,21 @@ def test_under_passes_other_errors_and_keeps_inner_keys():
     with pytest.raises(DesignError) as info, under("outer"), under("inner"):
         DCMotor(0.0191, 0.0, 1e-7, 0.0)
     assert info.value.key == "inner.resistance"
+
+
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ("80", "a number without units is not a length"),
+        ("80 mN", "wrong units: mN is not a length"),
+    ],
+)
+def test_a_quantity_without_its_unit_says_so(text, problem):
+    """A number in a string has no unit to name: the message says what is missing
+    (it used to read "wrong units:  is not a length")."""
+    from wingbeat.units import parse_quantity
+
+    with pytest.raises(DesignError) as err:
+        parse_quantity(text, "length", key="wings.span")
+    assert err.value.key == "wings.span" and err.value.problem == problem
+    assert "e.g." in err.value.allowed

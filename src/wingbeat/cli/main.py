@@ -227,7 +227,7 @@ def sweep_cmd(
         int | None,
         typer.Option(
             "--transient",
-            help="Transient periods per point (default: the design's [solver] value, "
+            help="Transient periods per point (default: the design's solver.transient_periods, "
             "which then becomes the fallback if Newton fails).",
         ),
     ] = None,
