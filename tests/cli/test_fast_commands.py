@@ -72,3 +72,21 @@ def test_library_modules_that_compute_get_64_bit_jax():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60).stdout.strip()  # fmt: skip
     assert out == "float64"
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_help_shows_flags_without_a_value_and_keeps_bracketed_text(tmp_path, command):
+    """A flag takes no value, so its help line shows none (typer used to print
+    ``<bool>``); help text with brackets is not eaten as markup."""
+    from conftest import run_cli
+
+    proc = run_cli([command, "--help"], tmp_path)
+    assert proc.returncode == 0
+    flags = ("--json",) if command == "run" else ("--warm-start", "--overwrite", "--strict-resume")
+    lines = proc.stdout.splitlines()
+    for flag in flags:
+        line = next(ln for ln in lines if flag in ln)
+        assert "<bool>" not in line, line
+    if command == "sweep":
+        assert "the design's  value" not in proc.stdout
+        assert "solver.transient_periods" in " ".join(ln.strip("│ ") for ln in lines)

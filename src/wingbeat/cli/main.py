@@ -106,7 +106,7 @@ def run_cmd(
         Path | None, typer.Option("--out", help="Output folder (default ./wingbeat-out/CASE/).")
     ] = None,
     as_json: Annotated[
-        bool, typer.Option("--json", help="Print the summary as JSON on stdout.")
+        bool, typer.Option("--json", help="Print the summary as JSON on stdout.", metavar="")
     ] = False,
 ) -> None:
     """Run a bundled case or a design file: figures (PNG), results (netCDF), summary.json."""
@@ -235,6 +235,7 @@ def sweep_cmd(
         bool,
         typer.Option(
             "--warm-start",
+            metavar="",  # a flag takes no value: no "<bool>" in --help
             help="Start every point from the nominal design's periodic state "
             "(Monte Carlo around a design; pair with a short --transient).",
         ),
@@ -243,6 +244,7 @@ def sweep_cmd(
         bool,
         typer.Option(
             "--overwrite",
+            metavar="",  # a flag takes no value: no "<bool>" in --help
             help="Replace what --out holds (another sweep's result or any other file) and "
             "discard partial results of a different sweep.",
         ),
@@ -251,6 +253,7 @@ def sweep_cmd(
         bool,
         typer.Option(
             "--strict-resume",
+            metavar="",  # a flag takes no value: no "<bool>" in --help
             help="Refuse to resume from a stored chunk that fails verification "
             "(default: warn and compute it again).",
         ),
