@@ -177,6 +177,10 @@ BAD.update(
             _edit_tec('trial = "test_wing"', 'trial = "nope"'),
             r"^wingbeat: error: studies\.control_moments\.trial: no such trial .*\"test_wing\"",
         ),
+        "tec_servo_range_past_the_arm": (
+            _edit_tec('angle_range = "60 deg"', 'angle_range = "100 deg"'),
+            r"^wingbeat: error: actuator\.angle_range: is more than a TEC arm can turn .*at most 90",
+        ),
         "tec_negative_inertia": (
             _edit_tec('output_inertia = "190 g*cm**2"', 'output_inertia = "-190 g*cm**2"'),
             r"^wingbeat: error: actuator\.output_inertia: must be greater than 0",

@@ -80,9 +80,9 @@ def comparison(run) -> list[Row]:
                         f"dense grid: {tec['grid_theta1_deg']:.2f}, {tec['grid_theta2_deg']:.2f}; "
                         "θ2 on the 60° limit"))  # fmt: skip
         for k, label, note in (
-            ("initial", "free play at the wing root, initial design",
+            ("initial", "intensified free play (arc at the arm tip), initial design",
              "servo on the main shaft: 25 mm × 6° (±3°)"),
-            ("optimised", "free play at the wing root, optimised design",
+            ("optimised", "intensified free play (arc at the arm tip), optimised design",
              "the longer arm r2 × 6°"),
         ):  # fmt: skip
             v = tec[f"free_play_mm_{k}"]
@@ -126,7 +126,7 @@ def comparison(run) -> list[Row]:
         for key, modes in fp.items():
             twist = key.removeprefix("twist_").replace("deg", "°")
             tec, ini = modes["free_play"], modes["initial_design"]
-            rows.append(Row(f"free play at the wing root, ±, twist {twist} (TEC; initial design)",
+            rows.append(Row(f"free-play band of the root twist, ±, twist {twist} (TEC; initial design)",
                             "not printed", f"{tec['root_band_deg']:.3f}; {ini['root_band_deg']:.3f}",
                             "deg", "reported", "servo ±3° through the linkage's gain dχ/dθ"))  # fmt: skip
             rows.append(Row(f"wing pitch wander from free play, RMS, twist {twist} (TEC; initial)",
@@ -145,8 +145,8 @@ def _moment_note(name: str) -> str:
         "order in its root twist, so the model's roll is small; the thesis twists a "
         "flexible wing",
         "yaw": "opposite twists: fore-aft forces in opposite directions on the two wings",
-        "pitch": "equal twists: both fore-aft forces one way, 10 mm above the centre of mass "
-        "(assumed)",
+        "pitch": "equal twists: mostly the wings' own moments about their roots, less the "
+        "fore-aft force 10 mm above the centre of mass (assumed height)",
     }[name]
     return what + "; within 50 % counts as agreement"
 

@@ -220,9 +220,10 @@ def _fig_thrust(r: TECRun):
     fig, ax = plt.subplots(figsize=(7, 3.6), layout="constrained")
     for k, (name, c) in enumerate(r.trials.items()):
         fz = c.force_B[:, :, 2].sum(axis=1) * GF
-        ax.plot(
-            _phase(c), fz, color=f"C{k}", label=f"{r.labels[name]} (mean {c.thrust * GF:.2f} gf)"
-        )
+        d = r.designs[name].design
+        label = (f"{name}: {d.wings.span * 1e3:g} mm wing, {d.drive.frequency:g} Hz "
+                 f"(mean {c.thrust * GF:.2f} gf)")  # fmt: skip
+        ax.plot(_phase(c), fz, color=f"C{k}", label=label)
         ax.axhline(c.thrust * GF, color=f"C{k}", ls=":", lw=1)
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel("time [wingbeat periods]")

@@ -13,7 +13,7 @@ from pydantic import Field, field_validator, model_validator
 from wingbeat.actuators.dc_motor import DCMotor, GearedMotor
 from wingbeat.actuators.piezo import LinearPiezoActuator
 from wingbeat.actuators.servo import BacklashServo
-from wingbeat.design.fields import PositiveFloat, Quantity, Strict
+from wingbeat.design.fields import NonNegativeFloat, PositiveFloat, Quantity, Strict
 from wingbeat.mechanisms.gears import GearTrain
 
 
@@ -98,7 +98,7 @@ class ServoTable(Strict):
     model: str = ""
     output_inertia: Quantity("moment_of_inertia", gt=0)
     bandwidth: Quantity("frequency", gt=0)
-    damping_ratio: PositiveFloat = 0.7
+    damping_ratio: NonNegativeFloat = 0.7
     torque_limit: Quantity("torque", gt=0)
     angle_range: Quantity("angle", gt=0) = "60 deg"
     backlash: Quantity("angle", ge=0) = "0 deg"

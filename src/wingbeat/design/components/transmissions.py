@@ -8,12 +8,13 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import jax.numpy as jnp
+import numpy as np
 from pydantic import Field, model_validator
 
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import CrankSliderKinematics, DragParityKinematics, StrokeLock
 from wingbeat.dynamics.hybrid import HybridKinematics
-from wingbeat.errors import AssemblyError, DesignError, under
+from wingbeat.errors import AssemblyError, DesignError, ParameterError, under
 from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
@@ -214,5 +215,12 @@ class TECLinkageTable(Strict):
             tec = TECLinkage(shaft_length=self.shaft_length, design_twist=self.design_twist,
                              theta1=self.theta1, theta2=self.theta2,
                              shaft_spacing=self.shaft_spacing)  # fmt: skip
-        tec.check_assembly(turning_limit=turning_limit, key=key)
+        try:
+            tec.check_assembly(turning_limit=turning_limit, key=key)
+        except ParameterError as err:  # the limit is the servo's range
+            if err.key != "turning_limit":
+                raise
+            raise DesignError("actuator.angle_range", f"{np.degrees(turning_limit):g} deg",
+                              "is more than a TEC arm can turn (the linkage's turning limit)",
+                              "at most 90 deg") from None  # fmt: skip
         return tec
