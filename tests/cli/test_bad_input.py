@@ -109,9 +109,16 @@ BAD.update(
         ),
         "dp_variants_without_study": (
             _edit_dp("\n[studies.differential_lock]\n", "\n[studies]\n"),
-            r"^wingbeat: error: variants: variants are run by the differential-lock and control-moment "
-            r"studies only",
+            r"^wingbeat: error: variants: variants are run by the differential-lock study and by "
+            r"prescribed-stroke TEC designs only",
         ),
+        "dp_variant_locks_the_differential": (
+            _edit_dp(
+                "[variants.one_cut.set]\n", '[variants.one_cut.set]\n"transmission.lock" = true\n'
+            ),
+            r"^wingbeat: error: studies\.differential_lock \(for variants\.one_cut\): "
+            r"this study needs .*lock = false",
+        ),  # fmt: skip
         "dp_lock_study_on_locked": (
             _edit_dp('bar_half_length = "0.5 mm"', 'bar_half_length = "0.5 mm"\nlock = true'),
             r"^wingbeat: error: studies\.differential_lock: this study needs a "
@@ -171,7 +178,8 @@ BAD.update(
         ),
         "tec_study_twist_past_limit": (
             _edit_tec('twist = "9 deg"\ntrial', 'twist = "12 deg"\ntrial'),
-            r"^wingbeat: error: studies\.control_moments\.inputs\.roll: is a twist command past",
+            r"^wingbeat: error: studies\.control_moments\.inputs\.roll \(for variants\.test_wing\): "
+            r"is a twist command past",
         ),
         "tec_unknown_trial": (
             _edit_tec('trial = "test_wing"', 'trial = "nope"'),
@@ -180,6 +188,26 @@ BAD.update(
         "tec_servo_range_past_the_arm": (
             _edit_tec('angle_range = "60 deg"', 'angle_range = "100 deg"'),
             r"^wingbeat: error: actuator\.angle_range: is more than a TEC arm can turn .*at most 90",
+        ),
+        "tec_variant_past_the_servo_reach": (
+            _edit_tec(
+                '"drive.frequency" = "11.4 Hz"',
+                '"drive.frequency" = "11.4 Hz"\n"transmission.design_twist" = "8 deg"',
+            ),
+            r"^wingbeat: error: studies\.control_moments\.inputs\.roll \(for variants\.test_wing\): "
+            r"is a twist command past .*within ±8\.00 deg",
+        ),  # fmt: skip
+        "tec_input_pair": (
+            _edit_tec("roll = [1.0, 0.0]", "roll = [2.0, 0.0]"),
+            r"^wingbeat: error: studies\.control_moments\.inputs\.roll: must be \[left, right\]",
+        ),
+        "tec_stroke_past_90_deg": (
+            _edit_tec('amplitude = "82 deg"', 'amplitude = "400 deg"'),
+            r"^wingbeat: error: drive\.amplitude: is the half stroke \(±\): at most 90 deg",
+        ),
+        "tec_smoothing_wider_than_the_band": (
+            _edit_tec('backlash = "3 deg"', 'backlash = "3 deg"\nsmoothing = "30 deg"'),
+            r"^wingbeat: error: actuator\.smoothing: would round the ±3 deg free play away",
         ),
         "tec_negative_inertia": (
             _edit_tec('output_inertia = "190 g*cm**2"', 'output_inertia = "-190 g*cm**2"'),

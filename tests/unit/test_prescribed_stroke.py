@@ -202,3 +202,29 @@ def test_one_steady_cycle_balances_its_power_and_its_inertial_loads(resolved):
     # both wings alike (mirror-symmetric design at zero twist)
     np.testing.assert_allclose(c.outputs["psi"][:, 0], c.outputs["psi"][:, 1], atol=1e-9)
     assert c.thrust > 0
+
+
+def test_moments_about_the_centre_of_mass_add_the_arms_of_the_forces():
+    """``M_cm = Σ (τ_i + r_i × F_i)`` with the shoulders at (0, ±s/2, h): a forward force on
+    the left wing 10 mm above the centre of mass and 7.5 mm to its left pitches the body
+    by +h F (about y_B) and yaws it by −(s/2) F (about z_B); the same force on both wings
+    pitches by 2hF and does not yaw; the pitch moment grows with the height at the rate of
+    the summed fore-aft force."""
+    from wingbeat.studies.tec_vehicle import SteadyCycle
+
+    f = np.zeros((3, 2, 3))
+    f[:, 0, 0] = 1.0  # 1 N forward on the left wing
+    zero = np.zeros((3, 2, 3))
+    one = SteadyCycle(None, np.arange(3.0), {}, f, zero, shoulders(0.015, 0.010))
+    np.testing.assert_allclose(one.moment_cm_B[0], [0.0, 0.010, -0.0075], atol=1e-15)
+    both = f.copy()
+    both[:, 1, 0] = 1.0
+    two = SteadyCycle(None, np.arange(3.0), {}, both, zero, shoulders(0.015, 0.010))
+    np.testing.assert_allclose(two.moment_cm_B[0], [0.0, 0.020, 0.0], atol=1e-15)
+    higher = SteadyCycle(None, np.arange(3.0), {}, both, zero, shoulders(0.015, 0.011))
+    dm = (higher.mean_moment_cm_B - two.mean_moment_cm_B)[1] / 0.001
+    assert dm == pytest.approx(two.mean_force_B[0])
+    tq = np.zeros((3, 2, 3))
+    tq[:, :, 2] = [0.5, -0.2]  # each wing's own torque adds as it is
+    own = SteadyCycle(None, np.arange(3.0), {}, zero, tq, shoulders(0.015, 0.010))
+    np.testing.assert_allclose(own.moment_cm_B[0], [0.0, 0.0, 0.3], atol=1e-15)

@@ -90,8 +90,8 @@ def test_the_optimised_linkage_reduces_what_free_play_does_to_the_wing(run):
         assert 0 < tec["root_band_deg"] < ini["root_band_deg"] / 3
         assert 0 < tec["pitch_deviation_rms_deg"] < ini["pitch_deviation_rms_deg"] / 3
         assert tec["added_harmonics_gf_Fz"] < ini["added_harmonics_gf_Fz"]
-        # the pitch wanders at most about as far as the band lets it
-        assert ini["pitch_deviation_max_deg"] < 2 * 3.0 + 1.0
+        # the pitch wanders about as far as the ±3 deg band lets it (3.2 and 3.4 deg)
+        assert 0.8 * 3.0 < ini["pitch_deviation_max_deg"] < 1.5 * 3.0
         for m in (tec, ini, none):
             if twist == 0.0:  # mirror-symmetric, half-wave-symmetric flapping
                 assert m["half_wave_asymmetry_Fz"] < 1e-6 and m["half_wave_asymmetry_Fx"] < 1e-6

@@ -29,8 +29,17 @@ from wingbeat.toml_file import read_toml
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 
 
-def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
+def validate(
+    data: dict[str, Any],
+    source: str = "<design>",
+    trials: tuple[str, ...] | None = None,
+    trial: str = "design",
+) -> ResolvedVehicle:
     """Validate a parsed design table and build its system (and its variants).
+
+    ``trials`` names the trials a study may refer to when ``data`` is a variant of another
+    design (its ``"design"`` and variants), and ``trial`` which of them ``data`` is; by
+    default the design's own, and ``"design"``.
 
     Raises
     ------
@@ -49,7 +58,7 @@ def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
         design = schema.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc, data, schema) from None
-    resolved = vehicle.resolve(design, source)
+    resolved = vehicle.resolve(design, source, trials, trial)
     if design.variants:
         resolved = dataclasses.replace(resolved, variants=_variants(design, data, source))
     return resolved
@@ -57,17 +66,24 @@ def validate(data: dict[str, Any], source: str = "<design>") -> ResolvedVehicle:
 
 def _variants(design, data: dict, source: str) -> tuple:
     """Each ``[variants.NAME]``: the file's tables with its ``set`` applied, validated and
-    resolved like a design file (without its studies, which run on the design and its
-    variants together); errors name ``variants.NAME.set.KEY``."""
-    base = {k: v for k, v in data.items() if k not in ("variants", "studies")}
+    resolved like a design file — its studies too, so a variant that a study cannot run
+    is refused (a study's reference to a trial is checked against the parent design's
+    trials); errors name ``variants.NAME.set.KEY``."""
+    base = {k: v for k, v in data.items() if k != "variants"}
+    trials = ("design", *design.variants)
     out = []
     for name, var in design.variants.items():
         where = f"variants.{name}.set"
         try:
-            resolved = validate(apply_overrides(base, var.set), source)
+            resolved = validate(apply_overrides(base, var.set), source, trials, name)
         except DesignError as err:
             hit = next((k for k in var.set if err.key == k or err.key.startswith(k + ".")), None)
-            key = f"{where}.{err.key}" if hit else f"{where} (gives {err.key})"
+            if hit:
+                key = f"{where}.{err.key}"
+            elif err.key.startswith("studies."):  # a study this variant cannot run
+                key = f"{err.key} (for variants.{name})"
+            else:
+                key = f"{where} (gives {err.key})"
             raise DesignError(key, err.value, err.problem, err.allowed) from None
         except AssemblyError as err:
             raise AssemblyError(f"{where}: {err}") from None

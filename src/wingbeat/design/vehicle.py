@@ -293,7 +293,7 @@ def prescribed_stroke_system(design: VehicleDesign):
     for side in ("left", "right"):
         twist = getattr(drive_t, f"twist_{side}")
         arm = float(linkage.arm_angle(twist, tr_t.arm_name))  # NaN past the arm's reach
-        if not abs(arm) <= act_t.angle_range:
+        if not abs(arm) <= act_t.angle_range * (1 + 1e-12):  # the reach itself is allowed
             most = float(linkage.twist(act_t.angle_range, tr_t.arm_name))
             raise DesignError(
                 f"drive.twist_{side}", f"{np.degrees(twist):g} deg",
@@ -334,8 +334,11 @@ def crank_drive(design: VehicleDesign) -> CrankDrive | None:
     )
 
 
-def _check_studies(design: VehicleDesign) -> None:
+def _check_studies(
+    design: VehicleDesign, trials: tuple[str, ...] | None = None, trial: str = "design"
+) -> None:
     st, d = design.studies, design
+    trials = trials if trials is not None else ("design", *d.variants)
     # the crank studies take one wing (mirrored): not a left-right pair
     crank = (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
              and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates
@@ -370,18 +373,19 @@ def _check_studies(design: VehicleDesign) -> None:
             raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
                               "remove the table or change the components")  # fmt: skip
     _check_control_studies(design)
-    if d.variants and st.differential_lock is None and st.control_moments is None:
+    if d.variants and st.differential_lock is None and not tec:
         raise DesignError(
             "variants", sorted(d.variants),
-            "variants are run by the differential-lock and control-moment studies only, so far",
-            "add [studies.differential_lock] or [studies.control_moments], or remove the variants",
+            "variants are run by the differential-lock study and by prescribed-stroke TEC "
+            "designs only, so far",
+            "add [studies.differential_lock], or remove the variants",
         )  # fmt: skip
     cm = st.control_moments
-    if cm is not None and cm.trial != "design" and cm.trial not in d.variants:
+    if cm is not None and cm.trial not in trials:
         raise DesignError("studies.control_moments.trial", cm.trial, "no such trial",
-                          ", ".join(['"design"', *(f'"{v}"' for v in d.variants)]))  # fmt: skip
+                          ", ".join(f'"{v}"' for v in trials))  # fmt: skip
     if tec:
-        _check_twists(design)
+        _check_twists(design, trial)
     for name, var in d.variants.items():
         for key in var.set:
             if key.split(".")[0] in ("variants", "meta", "studies"):
@@ -389,20 +393,21 @@ def _check_studies(design: VehicleDesign) -> None:
                                   "keys of the component and solver tables")  # fmt: skip
 
 
-def _check_twists(design: VehicleDesign) -> None:
-    """Every twist the TEC studies command must be reachable within the servo's range."""
+def _check_twists(design: VehicleDesign, trial: str = "design") -> None:
+    """Every twist the TEC studies command on this trial (the free-play study runs on the
+    design, the control moments on their trial) must be within the servo's reach."""
     st, act, tr = design.studies, design.actuator, design.transmission
     linkage = tr.linkage(act.angle_range)
     most = float(linkage.twist(act.angle_range, tr.arm_name))
     wanted = []
-    if st.free_play is not None:
+    if st.free_play is not None and trial == "design":
         wanted += [("studies.free_play.twists", t) for t in st.free_play.twists]
-    if st.control_moments is not None:
+    if st.control_moments is not None and st.control_moments.trial == trial:
         cm = st.control_moments
         wanted += [(f"studies.control_moments.inputs.{n}", cm.twist * m)
                    for n, pair in cm.inputs.items() for m in pair]  # fmt: skip
     for key, twist in wanted:
-        if not abs(twist) <= most:
+        if not abs(twist) <= most * (1 + 1e-12):
             raise DesignError(key, f"{np.degrees(twist):g} deg",
                               f"is a twist command past the servo's ±{np.degrees(act.angle_range):g} "
                               f"deg limit through the {tr.arm} arm",
@@ -450,9 +455,16 @@ def passive_comparison_design(design: VehicleDesign) -> VehicleDesign:
                                      "studies": Studies()})  # fmt: skip
 
 
-def resolve(design: VehicleDesign, source: str) -> ResolvedVehicle:
+def resolve(
+    design: VehicleDesign,
+    source: str,
+    trials: tuple[str, ...] | None = None,
+    trial: str = "design",
+) -> ResolvedVehicle:
     """Check the combination and build the system, then check the studies against it
-    (raises DesignError / AssemblyError; the design's own errors come first)."""
+    (raises DesignError / AssemblyError; the design's own errors come first). ``trials``:
+    the names a study may refer to (default ``"design"`` and the design's variants; a
+    variant is checked with its parent's); ``trial``: which of them this design is."""
     system = crank_drive(design) or build_system(design)
-    _check_studies(design)
+    _check_studies(design, trials, trial)
     return ResolvedVehicle(design, system, source)

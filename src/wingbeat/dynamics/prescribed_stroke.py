@@ -20,7 +20,8 @@ Per wing, with ``χ(θ)`` the main-shaft twist the linkage gives for servo angle
   at the commanded servo angle, where the servo stays), stiffness
   ``k = (1/k_root + g_0²/k_c)⁻¹`` (the wing's ``hinge_stiffness`` k_root — the root's
   torsional stiffness — in series with the servo's gear contact k_c carried to the
-  shaft; the linkage itself is rigid) and the servo's contact damping. With no backlash it is the linear
+  shaft; the linkage itself is rigid) and the servo's contact damping carried the same
+  way (``c/g_0²``). With no backlash it is the linear
   spring ``k (χ + ψ_0 − ψ)``: a passive hinge whose rest angle the servo sets.
 - **wing pitch**: ``d/dt ∂T/∂ψ̇ − ∂T/∂ψ = M_aero·∂ω_W/∂ψ̇ + M`` with
   ``T = ½ ω_Wᵀ I_W ω_W`` and ``φ, φ̇, φ̈`` prescribed (autodiff second derivatives, as in
@@ -231,10 +232,10 @@ class PrescribedStrokeSystem(eqx.Module):
         # law is the gradient of k E_dz(χ(θ) + ψ0 − ψ) and does no work over a cycle
         _, g0 = self.pitch.twist(self.pitch.command)
         k = 1.0 / (1.0 / k_root + g0**2 / s.contact_stiffness)
+        c = s.contact_damping / g0**2  # a damper at the arm, seen from the shaft
         half = jnp.abs(g0) * s.backlash
         eps = jnp.abs(g0) * s.smoothing
-        m = backlash_torque(chi + rest - psi, g * thetad - psid, half, k,
-                            s.contact_damping, eps)  # fmt: skip
+        m = backlash_torque(chi + rest - psi, g * thetad - psid, half, k, c, eps)
         return m, chi, g
 
     # -- equations of motion -----------------------------------------------------------------

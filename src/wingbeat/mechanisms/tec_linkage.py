@@ -332,8 +332,10 @@ class TECLinkage(eqx.Module):
         return 2.0 * backlash * arm_length
 
     def free_play_at_root(self, backlash):
-        """Amplified free play [m]: the arc of the larger arm, ``max(r1, r2) · 2δ``
-        (the thesis's "intensified free play of the modified configuration").
+        """Amplified free play [m]: the arc of the larger arm's tip, ``max(r1, r2) · 2δ``
+        (the thesis's "intensified free play of the modified configuration"; despite the
+        name it is measured at the arm tip — the twist band the wing root feels is
+        :meth:`twist_free_play`).
 
         Parameters
         ----------

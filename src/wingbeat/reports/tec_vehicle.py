@@ -78,7 +78,10 @@ def summary(r: TECRun) -> dict:
         block.update(_cycle_summary(c))
         trials[name] = block
     out["trials"] = trials
-    out["thrust_gf"] = {frequency_key(t["frequency_hz"]): t["thrust_gf"] for t in trials.values()}
+    out["thrust_gf"] = {}
+    for name, t in trials.items():  # keyed by frequency; a second trial at one takes its name
+        key = frequency_key(t["frequency_hz"])
+        out["thrust_gf"][key if key not in out["thrust_gf"] else f"{key}_{name}"] = t["thrust_gf"]
     out["thrust_gf"]["model"] = MODEL(r)
     if r.optimum is not None:
         o = r.optimum
@@ -154,24 +157,42 @@ def _cycle_dataset(c: SteadyCycle, attrs: dict) -> xr.Dataset:
     ds.attrs.update(c.solution.status_attrs() if hasattr(c.solution, "status_attrs") else {})
     ds.attrs["period_s"] = float(c.solution.period)
     ds.attrs["thrust_N"] = float(c.thrust)
+    ds.attrs["shoulders_B_m"] = np.asarray(c.shoulders_B).ravel()
     return ds
 
 
+def _inputs(d) -> dict:
+    """The design values a cycle was computed for (SI), as netCDF attributes."""
+    return {"stroke_amplitude_rad": d.drive.amplitude, "frequency_Hz": d.drive.frequency,
+            "span_m": d.wings.span, "chord_m": d.wings.chord,
+            "root_stiffness_N_m_per_rad": d.wings.rotation.hinge_stiffness,
+            "backlash_rad": d.actuator.backlash,
+            "twist_commands_rad": np.array([d.drive.twist_left, d.drive.twist_right])}  # fmt: skip
+
+
 def datasets(r: TECRun) -> dict[str, xr.Dataset]:
-    """``cycle_<trial>``, ``free_play_<twist>_<mode>``, ``control_<input>``, ``tec_linkage``
-    and ``tec_grid`` (SI, ``units`` attributes)."""
+    """``cycle_<trial>``, ``free_play_<twist>_<mode>``, ``control_moments`` and
+    ``control_<input>`` (with ``control_neutral``), ``tec_linkage``, ``tec_grid`` and
+    ``tec_free_play_map`` (SI, ``units`` attributes; each cycle carries the design values
+    it was computed for)."""
     from wingbeat import __version__
 
     base = {"design": r.resolved.source, "wingbeat_version": __version__, "model": MODEL(r)}
     out = {}
     for name, c in r.trials.items():
-        out[f"cycle_{name}"] = _cycle_dataset(c, {**base, "trial": name})
+        out[f"cycle_{name}"] = _cycle_dataset(
+            c, {**base, "trial": name, **_inputs(r.designs[name].design)}
+        )
     if r.free_play is not None:
         for twist, modes in r.free_play.cycles.items():
             for mode, c in modes.items():
                 tag = f"{np.degrees(twist):g}deg".replace(".", "p").replace("-", "m")
-                out[f"free_play_{tag}_{mode}"] = _cycle_dataset(
-                    c, {**base, "twist_rad": float(twist), "mode": mode})  # fmt: skip
+                attrs = {**base, **_inputs(r.designs["design"].design), "mode": mode,
+                         "twist_commands_rad": np.array([twist, twist]),
+                         "servo_on_main_shaft": int(mode == "initial_design")}  # fmt: skip
+                if mode == "no_free_play":
+                    attrs["backlash_rad"] = 0.0
+                out[f"free_play_{tag}_{mode}"] = _cycle_dataset(c, attrs)
     if r.moments is not None:
         m = r.moments
         names = list(m.cycles)
@@ -184,6 +205,12 @@ def datasets(r: TECRun) -> dict[str, xr.Dataset]:
         )  # fmt: skip
         ds.attrs.update(base, trial=m.trial, twist_rad=float(m.twist))
         out["control_moments"] = ds
+        d = r.designs[m.trial].design
+        for n, c in [("neutral", m.neutral), *m.cycles.items()]:
+            lr = (0.0, 0.0) if n == "neutral" else m.multipliers[n]
+            attrs = {**base, **_inputs(d), "trial": m.trial, "input": n,
+                     "twist_commands_rad": np.array(lr) * m.twist}  # fmt: skip
+            out[f"control_{n}"] = _cycle_dataset(c, attrs)
     if r.optimum is not None:
         out["tec_linkage"] = r.optimum.to_xarray().assign_attrs(base)
         out["tec_grid"] = r.grid.to_xarray().assign_attrs(base)
@@ -300,21 +327,19 @@ def _fig_spectrum(r: TECRun):
 
 def _fig_moments(r: TECRun):
     m = r.moments
-    names = [n for n in ("roll", "pitch", "yaw") if n in m.cycles]
-    paper = {"roll": 1.5, "yaw": 2.2, "pitch": 3.6}
-    fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
+    names = list(m.cycles)
+    fig, ax = plt.subplots(figsize=(6.5, 3.6), layout="constrained")
     x = np.arange(len(names))
-    ours = [abs(m.moment(n)[AXES[n]]) * N_MM for n in names]
-    ax.bar(x - 0.2, [paper[n] for n in names], 0.4, label="thesis (flexible beam, Peters)",
-           color="0.6")  # fmt: skip
-    ax.bar(x + 0.2, ours, 0.4, label="wingbeat (rigid, quasi-steady)", color="C0")
-    if "pitch" in names:  # the thesis's conclusion prints 2.6 for pitch, Table 3.5 3.6
-        ax.plot([names.index("pitch") - 0.2], [2.6], "k_", ms=22, mew=2,
-                label="thesis conclusion (pitch 2.6)")  # fmt: skip
-    ax.set_xticks(x, [f"{n}\n(about {AXIS_NAMES[AXES[n]]})" for n in names])
-    ax.set_ylabel("|cycle-mean moment| [N·mm]")
-    ax.set_title(f"Control moments at {np.degrees(m.twist):g}° twist input ({r.labels[m.trial]})",
-                 fontsize=10)  # fmt: skip
+    w = 0.26
+    for j, (axis, what) in enumerate(zip(AXIS_NAMES, ("roll", "pitch", "yaw"), strict=True)):
+        vals = [m.moment(n)[j] * N_MM for n in names]
+        ax.bar(x + (j - 1) * w, vals, w, label=f"{what} (about {axis})", color=f"C{j}")
+    ax.axhline(0, color="0.4", lw=0.8)
+    ax.set_xticks(x, [f"{n} input\n(left {m.multipliers[n][0]:+g}, right {m.multipliers[n][1]:+g})"
+                      for n in names])  # fmt: skip
+    ax.set_ylabel("cycle-mean moment about the CoM [N·mm]")
+    ax.set_title(f"Control moments at {np.degrees(m.twist):g}° twist ({r.labels[m.trial]}), "
+                 "minus the neutral cycle", fontsize=10)  # fmt: skip
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
     return fig

@@ -138,15 +138,16 @@ class SteadyCycle:
     @property
     def half_wave_asymmetry(self) -> np.ndarray:
         """How far the total force departs from the symmetry of mirror-symmetric flapping
-        [-], (3,): ``F_x`` and ``F_y`` should reverse and ``F_z`` repeat half a period
-        later; RMS of ``F(t) ∓ F(t + T/2)`` over RMS of ``F``. NaN if the samples do not
-        split into two halves."""
+        [-], (3,): ``F_x`` should reverse and ``F_y``, ``F_z`` repeat half a period later
+        (the spanwise and vertical loads of a wing are even in its stroke direction); RMS
+        of ``F(t) ± F(t + T/2)`` over RMS of ``F`` (NaN where that is 0, as ``F_y`` of
+        two mirrored wings). NaN if the samples do not split into two halves."""
         f = self.force_B[:-1].sum(axis=1)
         n = len(f)
         if n % 2:
             return np.full(3, np.nan)
         shifted = np.roll(f, -n // 2, axis=0)
-        sign = np.array([1.0, 1.0, -1.0])  # x, y reverse (sum); z repeats (difference)
+        sign = np.array([1.0, -1.0, -1.0])  # x reverses (sum); y, z repeat (difference)
         d = f + sign * shifted
         rms = np.sqrt(np.mean(f**2, axis=0))
         return np.sqrt(np.mean(d**2, axis=0)) / np.where(rms > 0, rms, np.nan)

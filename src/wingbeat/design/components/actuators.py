@@ -127,6 +127,17 @@ class ServoTable(Strict):
             )
         return value
 
+    @field_validator("smoothing")
+    @classmethod
+    def _narrower_than_the_band(cls, value, info):
+        band = info.data.get("backlash")
+        if value is not None and band is not None and band > 0 and value > band / 2:
+            raise ValueError(
+                f"would round the ±{np.degrees(band):g} deg free play away; it must be at most "
+                "half the backlash (default 2 % of it)"
+            )
+        return value
+
     def build(self) -> BacklashServo:
         """The numerical servo."""
         eps = self.smoothing

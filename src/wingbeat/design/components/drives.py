@@ -10,6 +10,9 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
+import numpy as np
+from pydantic import field_validator
+
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import ConstantVoltage, SinusoidalVoltage
 
@@ -52,6 +55,13 @@ class PrescribedStrokeTable(Strict):
     twist_right: Quantity("angle") = "0 deg"
 
     prescribes_stroke: ClassVar[bool] = True
+
+    @field_validator("amplitude")
+    @classmethod
+    def _at_most_a_quarter_turn(cls, value):
+        if value > np.pi / 2 + 1e-12:
+            raise ValueError("is the half stroke (±): at most 90 deg")
+        return value
 
     def build(self):
         """The numerical stroke (:class:`~wingbeat.dynamics.prescribed_stroke.SinusoidalStroke`)."""

@@ -11,9 +11,9 @@ can run it (e.g. a gear study needs a geared motor on a constant supply).
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
 from wingbeat.design.components import AERODYNAMICS, one_of
 from wingbeat.design.components.wings import Rotation
@@ -134,6 +134,12 @@ class FreePlayStudy(Strict):
     harmonics: int = Field(default=10, ge=1, le=100)
 
 
+def _twist_pair(pair: list[float]) -> list[float]:
+    if len(pair) != 2 or not all(-1.0 <= v <= 1.0 for v in pair):
+        raise ValueError("must be [left, right]: two multipliers of twist, each in [-1, 1]")
+    return pair
+
+
 class ControlMomentStudy(Strict):
     """``[studies.control_moments]``: cycle-mean moments about the centre of mass for each
     control input of ``inputs`` (name -> the multipliers of ``twist`` for the left and
@@ -147,18 +153,10 @@ class ControlMomentStudy(Strict):
     trial: str = "design"
     shoulder_height: Quantity("length")
     shoulder_spacing: Quantity("length", gt=0) | None = None
-    inputs: dict[str, list[FiniteFloat]] = Field(
-        default_factory=lambda: {"roll": [1.0, 0.0], "pitch": [1.0, 1.0], "yaw": [1.0, -1.0]}
+    inputs: dict[str, Annotated[list[FiniteFloat], AfterValidator(_twist_pair)]] = Field(
+        default_factory=lambda: {"roll": [1.0, 0.0], "pitch": [1.0, 1.0], "yaw": [1.0, -1.0]},
+        min_length=1,
     )
-
-    @model_validator(mode="after")
-    def _pairs(self):
-        for name, pair in self.inputs.items():
-            if len(pair) != 2 or not all(-1.0 <= v <= 1.0 for v in pair):
-                raise ValueError(
-                    f"inputs.{name} must be [left, right] multipliers of twist in [-1, 1]"
-                )
-        return self
 
 
 class Studies(Strict):
