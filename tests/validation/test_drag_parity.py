@@ -132,3 +132,15 @@ def test_same_numbers_as_before_the_composable_refactor(summary):
     from before_values import assert_same_numbers
 
     assert_same_numbers("drag-parity", summary)
+
+
+def test_the_uncut_yaw_row_states_the_disagreement(summary):
+    """The paper reports no yaw reduction for the Uncut robot; a model reduction beyond
+    15 points is a miss that says so, not a neutral "reported"."""
+    row = next(r for r in summary["comparison"]
+               if r["quantity"] == "Uncut: mean yaw torque reduction by PARITy")  # fmt: skip
+    red = summary["trials"]["uncut"]["yaw_reduction_pct"]
+    assert row["paper"] == "no reduction"
+    assert row["verdict"] == ("met" if abs(red) <= 15 else "miss")
+    if row["verdict"] == "miss":
+        assert "disagrees" in row["note"]

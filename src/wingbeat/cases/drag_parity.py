@@ -85,14 +85,22 @@ def comparison(run: DifferentialLockRun) -> list[Row]:
         )  # fmt: skip
         red = yaw_reduction_pct(p, b)
         ref = PAPER.get(f"yaw_reduction_pct_{trial}")
-        if ref is None:
-            verdict, paper = "reported", "no reduction"
+        yaws = f"yaw {p.mean_torque_B[YAW] * 1e6:.3g} vs {b.mean_torque_B[YAW] * 1e6:.3g} mN·mm"
+        if ref is None:  # "does not reduce the small yaw error": a reduction of about 0
+            verdict, paper = ("met" if abs(red) <= 15 else "miss"), "no reduction"
+            note = (
+                f"{yaws}; disagrees: the paper measured no reduction, the model's Uncut "
+                "yaw (from Table I's unequal left and right wings) is reduced; within "
+                "15 points of 0 would count"
+                if verdict == "miss"
+                else f"{yaws}; within 15 points of 0"
+            )
         else:
             verdict, paper = ("met" if abs(red - ref) <= 15 else "miss"), f"{ref:g}"
+            note = f"{yaws}; target within 15 points"
         rows.append(
-            Row(f"{label}: mean yaw torque reduction by PARITy", paper, f"{red:.1f}", "%", verdict,
-                f"yaw {p.mean_torque_B[YAW] * 1e6:.3g} vs {b.mean_torque_B[YAW] * 1e6:.3g} mN·mm"
-                + ("; target within 15 points" if ref is not None else ""))
+            Row(f"{label}: mean yaw torque reduction by PARITy", paper, f"{red:.1f}", "%",
+                verdict, note)
         )  # fmt: skip
     order = [t for t in ("uncut", "one_cut", "two_cut") if t in c]
     if len(order) == 3:
