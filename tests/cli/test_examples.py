@@ -158,7 +158,8 @@ BAD = {
         BIMORPH,
         'type = "linear-piezo"\n',
         "",
-        r"^wingbeat: error: actuator\.type: needs a type \(got None; one of 'dc-motor', 'linear-piezo'\)",
+        r"^wingbeat: error: actuator\.type: needs a type \(got None; one of 'dc-motor', "
+        r"'linear-piezo', 'servo'\)",
     ),
     "crank_cannot_turn": (
         MOTOR,

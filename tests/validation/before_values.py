@@ -4,7 +4,8 @@
 on main before the refactor (the commit is in that folder's README). A refactor that
 changes no physics must reproduce every number in it: :func:`assert_same_numbers`
 compares every numeric leaf at 1e-6 relative (values are rounded as the summary rounds
-them, so equal physics gives equal numbers) and every boolean and verdict exactly;
+them, so equal physics gives equal numbers; Floquet multipliers at :data:`FLOQUET_RTOL`)
+and every boolean and verdict exactly;
 paths (``source``, ``design``) are where the file was, not results, and are skipped, as is
 ``kind`` (the per-paper design format's name, which the composable format does not have).
 """
@@ -17,6 +18,12 @@ from pathlib import Path
 
 DATA = Path(__file__).parent / "data" / "before_issue12"
 SKIP = {"source", "design", "kind"}
+FLOQUET_RTOL = 1e-4
+"""Floquet multipliers come from the monodromy matrix, whose value follows the adaptive
+integrator's step sequence: the same code (e7765fe and the commits after it) gives the
+drag-parity Uncut multiplier 0.2229404 with the jax 0.10.2 / diffrax 0.7.2 installed on
+2026-12-16, where this file's run gave 0.22293 (a change of 2e-5 relative; every
+stroke, rotation and torque still agrees to 1e-6)."""
 
 
 def before(case: str) -> dict:
@@ -44,7 +51,8 @@ def _walk(a, b, path, out):
             out.append(f"{path}: was {a!r}, now {b!r}")
     elif isinstance(a, int | float):
         ok = isinstance(b, int | float) and not isinstance(b, bool)
-        ok = ok and (a == b or math.isclose(a, b, rel_tol=1e-6, abs_tol=0.0))
+        rel = FLOQUET_RTOL if "floquet" in path else 1e-6
+        ok = ok and (a == b or math.isclose(a, b, rel_tol=rel, abs_tol=0.0))
         if not ok:
             out.append(f"{path}: was {a!r}, now {b!r}")
 
