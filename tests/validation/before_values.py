@@ -57,10 +57,26 @@ def _walk(a, b, path, out):
             out.append(f"{path}: was {a!r}, now {b!r}")
 
 
+RULE_CHANGED = {
+    "drag-parity": {
+        "Uncut: mean yaw torque reduction by PARITy": "issue 14: a reduction where the paper "
+        "reports none is a miss that says so (was 'reported'); the numbers are unchanged",
+    },
+}
+"""Comparison rows whose verdict rule changed after the refactor, on purpose: their
+``verdict`` and ``note`` are not compared (their numbers still are)."""
+
+
 def assert_same_numbers(case: str, summary: dict) -> None:
-    """Every number, flag and verdict of the pre-refactor summary, to 1e-6 relative."""
+    """Every number, flag and verdict of the pre-refactor summary, to 1e-6 relative
+    (except the verdicts and notes of :data:`RULE_CHANGED` rows)."""
     diffs: list[str] = []
-    _walk(before(case), summary, case, diffs)
+    old = before(case)
+    for row in old.get("comparison", []):
+        if row.get("quantity") in RULE_CHANGED.get(case, {}):
+            row.pop("verdict", None)
+            row.pop("note", None)
+    _walk(old, summary, case, diffs)
     assert not diffs, f"{len(diffs)} differences from before the refactor:\n" + "\n".join(
         diffs[:40]
     )
