@@ -307,24 +307,27 @@ class PrescribedStrokeSystem(eqx.Module):
         ``servo_torque`` (the motor's), ``stroke_torque`` (the mechanism's),
         ``angle_of_attack`` (``π/2 − |ψ|``)."""
         a, ad = self.wing_angles(t, y)
-        m_root, chi, g = self.root_moments(y)
-        _, theta, _, thetad = self._split(y)
+        m_root, chi, _ = self.root_moments(y)
+        theta = self._split(y)[1]
         s = self.pitch.servo
-        tau = jax.vmap(s.motor_torque)(self.pitch.command, theta, thetad)
+        tau = self.servo_torques(y)
         return {"phi": a[:, 0], "psi": a[:, 1], "phi_dot": ad[:, 0], "psi_dot": ad[:, 1],
                 "shaft_twist": chi, "servo_angle": theta, "root_moment": m_root,
                 "root_band": jnp.abs(self.pitch.twist(self.pitch.command)[1]) * s.backlash,
                 "servo_torque": tau, "stroke_torque": self.stroke_torques(t, y),
                 "angle_of_attack": jnp.pi / 2 - jnp.abs(a[:, 1])}  # fmt: skip
 
+    def servo_torques(self, y):
+        """Each servo motor's torque on its output shaft [N m], (n_wings,)."""
+        _, theta, _, thetad = self._split(y)
+        return jax.vmap(self.pitch.servo.motor_torque)(self.pitch.command, theta, thetad)
+
     def power_balance(self, t, y):
         """Instantaneous powers [W]: ``stroke`` (work of the flapping mechanism), ``servo``
         (of the servo motors), ``aero`` (of the air, ≤ 0 when it dissipates)."""
-        a, ad = self.wing_angles(t, y)
-        _, _, _, thetad = self._split(y)
-        _, theta, _, _ = self._split(y)
-        s = self.pitch.servo
-        tau = jax.vmap(s.motor_torque)(self.pitch.command, theta, thetad)
+        _, ad = self.wing_angles(t, y)
+        thetad = self._split(y)[3]
+        tau = self.servo_torques(y)
         _, m_W = self.aero_loads(t, y)
         omega = jnp.stack([m.omega_W for m in self.wing_motions(t, y)])
         return {"stroke": jnp.sum(self.stroke_torques(t, y) * ad[:, 0]),

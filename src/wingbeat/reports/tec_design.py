@@ -127,22 +127,8 @@ def tec_contour_figure(grid: TECGrid, optimum: TECOptimum | None = None):
         )
         d = grid.max_length_difference * MM
         reading = "|r1 − r2|" if optimum.two_sided else "r1 − r2"
-        handles.append(
-            Line2D(
-                [],
-                [],
-                ls="none",
-                marker="x",
-                color="lime",
-                ms=10,
-                mew=3,
-                label=f"SLSQP optimum ({reading} < {d:.3g} mm)",
-            )
-        )
-    ax.set_xlabel("rolling actuator angle θ1 [deg]")
-    ax.set_ylabel("pitching-yawing actuator angle θ2 [deg]")
-    ax.set_xlim(t1[0], t1[-1])
-    ax.set_ylim(t2[0], t2[-1])
+        handles.append(_optimum_handle(f"SLSQP optimum ({reading} < {d:.3g} mm)"))
+    _angle_axes(ax, t1, t2)
     ax.set_title(
         f"TEC linkage: mean linkage length (r3 = {grid.shaft_length * MM:.3g} mm, "
         f"θ3 = {np.degrees(grid.design_twist):.3g}°)",
@@ -182,31 +168,34 @@ def free_play_figure(free_play: FreePlayMap):
         o1, o2 = np.degrees(fp.optimum_theta)
         ax.plot(o1, o2, "x", color="lime", ms=14, mew=3, zorder=5)
         handles.append(
-            Line2D(
-                [],
-                [],
-                ls="none",
-                marker="x",
-                color="lime",
-                ms=10,
-                mew=3,
-                label=f"optimum: {fp.optimum_free_play * MM:.3f} mm, twist ±"
+            _optimum_handle(
+                f"optimum: {fp.optimum_free_play * MM:.3f} mm, twist ±"
                 f"{np.degrees(fp.optimum_twist_play_roll):.2f}° (roll), ±"
-                f"{np.degrees(fp.optimum_twist_play_pitch_yaw):.2f}° (pitch-yaw)",
+                f"{np.degrees(fp.optimum_twist_play_pitch_yaw):.2f}° (pitch-yaw)"
             )
         )
-    ax.set_xlabel("rolling actuator angle θ1 [deg]")
-    ax.set_ylabel("pitching-yawing actuator angle θ2 [deg]")
+    _angle_axes(ax, t1, t2)
     ax.set_title(
         f"Free play at the arm tip for ±{np.degrees(fp.backlash):.3g}° backlash\n"
         f"initial design (actuator on the main shaft): {init:.3f} mm, twist "
         f"±{np.degrees(fp.initial_twist_play):.3g}°",
         fontsize=10,
     )
-    ax.set_xlim(t1[0], t1[-1])
-    ax.set_ylim(t2[0], t2[-1])
     ax.legend(handles=handles, loc="lower left", fontsize=7.5, framealpha=0.9)
     return fig
+
+
+def _optimum_handle(label: str) -> Line2D:
+    """The legend entry of the optimum's cross."""
+    return Line2D([], [], ls="none", marker="x", color="lime", ms=10, mew=3, label=label)
+
+
+def _angle_axes(ax, t1, t2) -> None:
+    """Axis labels and limits of a (θ1, θ2) map [deg]."""
+    ax.set_xlabel("rolling actuator angle θ1 [deg]")
+    ax.set_ylabel("pitching-yawing actuator angle θ2 [deg]")
+    ax.set_xlim(t1[0], t1[-1])
+    ax.set_ylim(t2[0], t2[-1])
 
 
 def _save(fig, path) -> Path:

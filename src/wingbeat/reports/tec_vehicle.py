@@ -23,7 +23,7 @@ from wingbeat.studies.tec_vehicle import (  # noqa: E402
     TECRun,
 )
 
-__all__ = ["MODEL", "datasets", "figures", "frequency_key", "summary"]
+__all__ = ["datasets", "figures", "frequency_key", "model_label", "summary"]
 
 GF = 1e3 / G0  # N -> gf
 N_MM = 1e3  # N m -> N mm
@@ -31,7 +31,7 @@ AXES = {"roll": ROLL_B, "pitch": PITCH_B, "yaw": YAW_B}
 AXIS_NAMES = ("x_B", "y_B", "z_B")
 
 
-def MODEL(r: TECRun) -> str:  # noqa: N802  (a label, read like a constant)
+def model_label(r: TECRun) -> str:
     """One line naming the model that produced the run's forces and moments."""
     d = r.resolved.design
     return (f"rigid wing pitching on a root spring (calibrated), quasi-steady blade element "
@@ -69,7 +69,7 @@ def summary(r: TECRun) -> dict:
     """JSON-able summary (display units; every block names the model behind it)."""
     d = r.resolved.design
     out = {"case": d.meta.name, "design": r.resolved.source, "converged": r.success,
-           "model": MODEL(r)}  # fmt: skip
+           "model": model_label(r)}  # fmt: skip
     trials = {}
     for name, c in r.trials.items():
         trial = r.designs[name]
@@ -82,7 +82,7 @@ def summary(r: TECRun) -> dict:
     for name, t in trials.items():  # keyed by frequency; a second trial at one takes its name
         key = frequency_key(t["frequency_hz"])
         out["thrust_gf"][key if key not in out["thrust_gf"] else f"{key}_{name}"] = t["thrust_gf"]
-    out["thrust_gf"]["model"] = MODEL(r)
+    out["thrust_gf"]["model"] = model_label(r)
     if r.optimum is not None:
         o = r.optimum
         lk = o.linkage
@@ -127,7 +127,7 @@ def summary(r: TECRun) -> dict:
                                       for n in m.cycles if n in AXES}  # fmt: skip
         out["control_moment_N_mm"]["trial"] = m.trial
         out["control_moment_N_mm"]["twist_deg"] = _f(np.degrees(m.twist), 3)
-        out["control_moment_N_mm"]["model"] = MODEL(r)
+        out["control_moment_N_mm"]["model"] = model_label(r)
         out["control_moment_vectors_N_mm"] = {
             n: {a: _f(v * N_MM, 4) for a, v in zip(AXIS_NAMES, m.moment(n), strict=True)}
             for n in m.cycles
@@ -154,7 +154,7 @@ def _cycle_dataset(c: SteadyCycle, attrs: dict) -> xr.Dataset:
                            {"units": "N m", "about": "centre of mass"})  # fmt: skip
     ds = xr.Dataset(data, coords={"time": ("time", t, {"units": "s"}), "wing": wing, "axis": axis})
     ds.attrs.update(attrs)
-    ds.attrs.update(c.solution.status_attrs() if hasattr(c.solution, "status_attrs") else {})
+    ds.attrs.update(c.solution.status_attrs())
     ds.attrs["period_s"] = float(c.solution.period)
     ds.attrs["thrust_N"] = float(c.thrust)
     ds.attrs["shoulders_B_m"] = np.asarray(c.shoulders_B).ravel()
@@ -177,7 +177,7 @@ def datasets(r: TECRun) -> dict[str, xr.Dataset]:
     it was computed for)."""
     from wingbeat import __version__
 
-    base = {"design": r.resolved.source, "wingbeat_version": __version__, "model": MODEL(r)}
+    base = {"design": r.resolved.source, "wingbeat_version": __version__, "model": model_label(r)}
     out = {}
     for name, c in r.trials.items():
         out[f"cycle_{name}"] = _cycle_dataset(

@@ -326,8 +326,7 @@ def run_tec_vehicle(resolved: ResolvedVehicle, progress=None) -> TECRun:
     d = resolved.design
     st = d.studies
     cm = st.control_moments
-    spacing = cm.shoulder_spacing if cm is not None and cm.shoulder_spacing else None
-    spacing = spacing or d.transmission.shaft_spacing
+    spacing = (cm.shoulder_spacing if cm is not None else None) or d.transmission.shaft_spacing
     height = cm.shoulder_height if cm is not None else 0.0
     arms = shoulders(spacing, height)
 
