@@ -300,9 +300,11 @@ class MFIThoraxTable(Strict):
 
     def check(self, key: str = "transmission") -> tuple[TwoStageTransmission, WingDifferential]:
         """The spar transmission and the differential, checked over ±``stroke``: the
-        transmission must assemble there and the largest spar phase it gives,
-        ``α(stroke) − α(−stroke)``, must stay below ``asin(h/L)`` (DesignError naming
-        ``key.stroke`` with the largest stroke allowed)."""
+        transmission must assemble there (DesignError naming ``key.stroke`` with the
+        largest stroke allowed). The differential's limit, |α2 − α1| < asin(h/L), is one on
+        the spars' phase, which the motion sets (the two spars move together, each over
+        ±stroke): the trajectory study checks it on its rotation, and a steady state that
+        leaves it fails with a message saying so."""
         tr, diff = self.spar_transmission(key), self.differential(key)
         s = self.stroke
         lo, hi = tr.toggle_deflections()
@@ -314,18 +316,6 @@ class MFIThoraxTable(Strict):
                               "drives the two-stage transmission to or past a singular position",
                               f"a stroke below {reach * 1e6:.4g} um (the four-bar's singular "
                               f"positions are at {lo * 1e6:.4g} and {hi * 1e6:.4g} um)") from None  # fmt: skip
-        limit = diff.max_phase
-        phase = float(tr.spar_angle(s) - tr.spar_angle(-s))
-        if not phase < limit:
-            xs = np.linspace(0.0, reach, 4001)[1:-1]
-            ok = np.asarray(tr.spar_angle(jnp.asarray(xs)) - tr.spar_angle(jnp.asarray(-xs)))
-            most = xs[np.flatnonzero(ok < limit)[-1]] if np.any(ok < limit) else 0.0
-            raise DesignError(f"{key}.stroke", f"{s * 1e6:.4g} um",
-                              f"gives a spar phase of up to {np.degrees(phase):.4g} deg, past "
-                              f"the differential's assembly limit asin(h/L) = "
-                              f"{np.degrees(limit):.4g} deg",
-                              f"a stroke below {most * 1e6:.4g} um, or a larger "
-                              "spar_separation / spar_length")  # fmt: skip
         return tr, diff
 
     def kinematics(self, passive_rotation: bool, key: str = "transmission"):
