@@ -64,6 +64,7 @@ _SLUGS = {
     "mN·m": "mN_m", "mW": "mW", "A": "A", "V": "V", "rpm": "rpm", "µm": "um", "mm": "mm",
     "s": "s", "ms": "ms", "%": "pct", "mN/mm": "mN_per_mm", "mN·mm/rad": "mN_mm_per_rad",
     "rad/m": "rad_per_m", "deg/s": "deg_s", "g·mm²": "g_mm2", "MPa": "MPa", "m/s": "m_s", "1": "",
+    "µN": "uN",
 }  # fmt: skip
 
 DEG = 180.0 / math.pi
@@ -260,6 +261,50 @@ _ALL += [
     _q("floquet_abs", "Floquet multiplier moduli", "1", "1"),
     _q("floquet_multiplier", "Floquet multiplier", "1", "1"),
     _q("success", "point solved (1) or failed (0)", "1", "1"),
+]
+
+# The MFI thorax (Yan et al. 2001): its transmission, flexures, modes, sensing and control.
+_ALL += [
+    *_angles(
+        ("spar_swing", "spar motion between the singular positions", False),
+        ("spar_angle", "spar angle", True),
+        ("cable_spar_angle", "spar angle of the cable-driven four-bar", True),
+        ("spar_phase", "spar phase α2 − α1", True),
+        ("inverse_kinematics_error", "largest forward-map error of the inverse kinematics", False),
+        ("response_phase", "phase of the response", True),
+        ("joint_angle", "angle between the links at the joint", False),
+    ),
+    _q("stiffness_ratio", "stiffness ratio", "1", "1"),
+    _q("differential_ratio", "spar length over spar separation, L/h", "1", "1"),
+    _q("spar_ratio", "transmission ratio dθ/dδ", "rad/m", "rad/m"),
+    _q("input_swing", "actuator input between the singular positions", "m", "µm", 1e6),
+    _q("cable_radius", "cable lever arm of the cable-driven four-bar", "m", "mm", 1e3),
+    _q("cable_deflection", "cable displacement", "m", "µm", 1e6, True),
+    _q("assembly_margin", "four-bar assembly margin", "1", "1"),
+    _q("l_min", "shortest flexure for the joint angle, eq. (3)", "m", "mm", 1e3),
+    _q("l_min_floor", "shortest l_min over every Poisson's ratio", "m", "mm", 1e3),
+    _q("yield_radius", "flexure yield radius ρ_Y", "m", "mm", 1e3),
+    _q("poissons_ratio", "Poisson's ratio", "1", "1"),
+    _q("flexure_length", "flexure length", "m", "mm", 1e3),
+    _q("flexure_thickness", "flexure thickness", "m", "µm", 1e6),
+    _q("flexure_surface_stress", "peak flexure surface stress per cycle", "Pa", "MPa", 1e-6),
+    _q("fatigue_life", "fatigue life", "1", "1"),
+    _q("required_cycles", "required cycles", "1", "1"),
+    _q("lasting_flexure_length", "shortest flexure that lasts the required cycles", "m", "mm", 1e3),
+    _q("response_peak", "peak of the frequency response", "Hz", "Hz"),
+    _q("modal_damping_ratio", "modal damping ratio", "1", "1"),
+    _q("relative_response", "response over its static value", "1", "1"),
+    _q("force_resolution", "force resolution", "N", "µN", 1e6),
+    _q("moment_resolution", "bending-moment resolution", "N m", "mN·mm", 1e6),
+    _q("tracking_rms_error", "RMS force-tracking error, of the reference range", "1", "%", 100.0),
+    _q("tracking_peak_error", "peak force-tracking error, of the reference range", "1", "%", 100.0),
+    _q("proportional_gain", "proportional gain K_p", "1", "1"),
+    _q("derivative_gain", "derivative gain K_d", "s", "ms", 1e3),
+    _q("control_bandwidth", "closed-loop natural frequency", "Hz", "Hz"),
+    _q("plant_natural_frequency", "open-loop natural frequency of the plant", "Hz", "Hz"),
+    _q("reference_force", "reference force", "N", "mN", 1e3, True),
+    _q("sensed_force", "sensed spar force k_s x", "N", "mN", 1e3, True),
+    _q("command_force", "actuator force command", "N", "mN", 1e3, True),
 ]
 
 #: name -> Quantity

@@ -19,7 +19,7 @@ from matplotlib.axes import Axes
 from wingbeat.reports import style
 from wingbeat.reports.sweep import plot_sweep, sweep_figures
 
-CASES = ("apparatus", "drag-parity", "hybrid-actuator", "tec-free-play")
+CASES = ("apparatus", "drag-parity", "hybrid-actuator", "tec-free-play", "mfi-thorax")
 _UNIT = re.compile(r"\[[^\]]+\]\s*$")
 _DEFAULT_CYCLE = mpl.rcParamsDefault["axes.prop_cycle"]
 

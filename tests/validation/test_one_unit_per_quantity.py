@@ -10,7 +10,7 @@ import xarray as xr
 
 from quantity_checks import dataset_problems, label_problems, summary_problems
 
-CASES = ("apparatus", "drag-parity", "hybrid-actuator", "tec-free-play")
+CASES = ("apparatus", "drag-parity", "hybrid-actuator", "tec-free-play", "mfi-thorax")
 
 
 @pytest.mark.parametrize("name", CASES)

@@ -59,5 +59,11 @@ CASES: dict[str, Case] = {
         "Choi (SNU M.S. thesis, 2021): tailless FWMAV, TEC linkage, servo free play, control moments",
         "wingbeat.cases.tec_free_play",
     ),
+    "mfi-thorax": Case(
+        "mfi-thorax",
+        "Yan, Wood, Avadhanula, Sitti & Fearing (ICRA 2001): MFI thorax, two-stage transmission, "
+        "wing differential, flexures, 2-DOF modes, force sensing and control",
+        "wingbeat.cases.mfi_thorax",
+    ),
 }
 DEFAULT_CASE = "apparatus"

@@ -72,8 +72,7 @@ REFERENCES: dict[str, Reference] = {
         year="2001",
     ),
 }
-"""Every paper wingbeat reproduces or plans to, by case name (``mfi-thorax`` is planned,
-issue 18)."""
+"""Every paper wingbeat reproduces, by case name."""
 
 
 def cite_figures(figures: dict, reference: Reference) -> None:

@@ -526,8 +526,15 @@ def plot_cmd(
 def _print_summary(summary: dict, rows, out_dir: Path, files) -> None:
     """The summary and comparison tables; ``files`` is the number of files written or
     (``--verbose``) their list."""
+    from wingbeat.quantities import lookup
+
     t = Table(title=f"wingbeat · {summary['case']}", show_header=False, box=None)
     for k, v in summary.items():
+        if (isinstance(v, dict) and v and lookup(k) is not None
+                and all(_is_number(x) for x in v.values())):  # fmt: skip
+            for sub, x in v.items():  # one quantity per mode, material, side …
+                t.add_row(f"{k}.{sub}", str(x))
+            continue
         if isinstance(v, dict | list) or k in ("case", "reference"):
             continue
         t.add_row(k, str(v))
@@ -540,6 +547,10 @@ def _print_summary(summary: dict, rows, out_dir: Path, files) -> None:
     _out.print(f"{len(files)} files written to {out_dir}/:")
     for f in files:
         _out.print(f"  {f.name}")
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
 
 
 def _print_comparison(rows, reference: str | None) -> None:

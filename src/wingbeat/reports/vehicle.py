@@ -13,10 +13,18 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from wingbeat.quantities import annotate, quantity
-from wingbeat.reports import control_sweep, crank_drive, differential_lock, style, tec_vehicle
+from wingbeat.reports import (
+    control_sweep,
+    crank_drive,
+    differential_lock,
+    mfi_thorax,
+    style,
+    tec_vehicle,
+)
 from wingbeat.studies.control_sweep import ControlSweepRun
 from wingbeat.studies.crank_drive import CrankDriveRun
 from wingbeat.studies.differential_lock import DifferentialLockRun
+from wingbeat.studies.mfi_thorax import MFIThoraxRun
 from wingbeat.studies.tec_vehicle import TECRun
 from wingbeat.studies.vehicle import VehicleRun
 
@@ -49,6 +57,8 @@ def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRu
         return control_sweep.summary(r)
     if isinstance(r, TECRun):
         return tec_vehicle.summary(r)
+    if isinstance(r, MFIThoraxRun):
+        return mfi_thorax.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -107,6 +117,8 @@ def _datasets(r) -> dict[str, xr.Dataset]:
         return control_sweep.datasets(r)
     if isinstance(r, TECRun):
         return tec_vehicle.datasets(r)
+    if isinstance(r, MFIThoraxRun):
+        return mfi_thorax.datasets(r)
     from wingbeat import __version__
 
     if r.cycle is None:
@@ -135,6 +147,8 @@ def figures(
         return control_sweep.figures(r)
     if isinstance(r, TECRun):
         return tec_vehicle.figures(r)
+    if isinstance(r, MFIThoraxRun):
+        return mfi_thorax.figures(r)
     if not r.solution.success:
         return {}
     return {"steady_cycle": _fig_steady(r)}

@@ -102,7 +102,10 @@ def run(resolved: ResolvedVehicle, progress=None):
     :class:`~wingbeat.studies.control_sweep.ControlSweepRun`; for a prescribed stroke (a
     ``prescribed-stroke`` drive on a TEC linkage),
     :func:`wingbeat.studies.tec_vehicle.run_tec_vehicle`'s
-    :class:`~wingbeat.studies.tec_vehicle.TECRun`.
+    :class:`~wingbeat.studies.tec_vehicle.TECRun`; for a design with MFI studies
+    (``[studies.two_stage]``, ``[studies.thorax_modes]`` …),
+    :func:`wingbeat.studies.mfi_thorax.run_mfi_thorax`'s
+    :class:`~wingbeat.studies.mfi_thorax.MFIThoraxRun`.
 
     Parameters
     ----------
@@ -118,6 +121,12 @@ def run(resolved: ResolvedVehicle, progress=None):
         from wingbeat.studies.tec_vehicle import run_tec_vehicle
 
         return run_tec_vehicle(resolved, progress)
+    from wingbeat.studies.mfi_thorax import is_mfi_thorax
+
+    if is_mfi_thorax(resolved):
+        from wingbeat.studies.mfi_thorax import run_mfi_thorax
+
+        return run_mfi_thorax(resolved, progress)
     if resolved.design.studies.differential_lock is not None:
         from wingbeat.studies.differential_lock import run_differential_lock
 

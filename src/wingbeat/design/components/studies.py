@@ -159,6 +159,193 @@ class ControlMomentStudy(Strict):
     )
 
 
+# -- the MFI thorax (Yan, Wood, Avadhanula, Sitti & Fearing 2001) --------------------------
+class TwoStageStudy(Strict):
+    """``[studies.two_stage]``: the transmission's input–output curve between its singular
+    positions (Fig. 3b) with its ratio and assembly margin; the same four-bar with the
+    published prototype's ``prototype_crank_radius`` (its ratio, against the published
+    ≈ 0.007 rad/µm); and the earlier cable-driven variant (CD fixed, Fig. 2a): the cable
+    lever arm for which ±``cable_stroke`` gives ±``cable_spar_amplitude``."""
+
+    points: int = Field(default=401, ge=21, le=20001)
+    prototype_crank_radius: Quantity("length", gt=0) = "1.5 mm"
+    cable_stroke: Quantity("length", gt=0) = "0.25 mm"
+    cable_spar_amplitude: Quantity("angle", gt=0) = "70 deg"
+
+
+class FlexureMaterial(Strict):
+    """One entry of ``[studies.flexures.materials.NAME]``: a material of the table
+    (:mod:`wingbeat.structures.materials`), its uniaxial yield strain ε_Y and the
+    Poisson's ratio ν wingbeat's l_min is computed at; ``reference_length`` (optional, e.g.
+    a published l_min): the study finds every ν that gives it."""
+
+    material: str
+    yield_strain: PositiveFloat = Field(lt=1)
+    poissons_ratio: float = Field(ge=0, lt=0.5)
+    reference_length: Quantity("length", gt=0) | None = None
+
+
+class FlexureFatigue(Strict):
+    """``[studies.flexures.fatigue]``: a flexure of ``material`` (``length`` × ``width`` ×
+    the study's ``thickness``) flexed to the joint's flexure angle π − θ every cycle,
+    checked against the user's S–N table (``sn_stress`` falling as ``sn_cycles`` rise;
+    ``endurance_limit`` if the last point is one) for ``required_cycles``."""
+
+    material: str
+    poissons_ratio: float = Field(ge=0, lt=0.5)
+    length: Quantity("length", gt=0)
+    width: Quantity("length", gt=0) = "1 mm"
+    sn_stress: list[Quantity("pressure", gt=0)] = Field(min_length=2)
+    sn_cycles: list[PositiveFloat] = Field(min_length=2)
+    endurance_limit: bool = False
+    required_cycles: PositiveFloat = 1e5
+    source: str = ""
+
+    @model_validator(mode="after")
+    def _same_length(self):
+        if len(self.sn_stress) != len(self.sn_cycles):
+            raise ValueError("sn_stress and sn_cycles must have one entry per S–N point")
+        return self
+
+
+class FlexureStudy(Strict):
+    """``[studies.flexures]``: eqs. (1)–(3) and Fig. 8(b). For each of ``materials``, the
+    yield radius ρ_Y and the shortest flexure l_min that closes a joint to
+    ``joint_angle`` θ (the angle between the links) at ``thickness``, with the floor over
+    every ν and the ν that give the paper's value; the rotational stiffness κ = EI/l of a
+    ``stiffness_width`` flexure of ``stiffness_material`` over ``stiffness_lengths``
+    (``[min, max]``, ``stiffness_points`` of them) for each of ``stiffness_thicknesses``;
+    and the fatigue check of ``[studies.flexures.fatigue]`` if given."""
+
+    joint_angle: Quantity("angle", gt=0) = "40 deg"
+    thickness: Quantity("length", gt=0) = "12.5 um"
+    materials: dict[str, FlexureMaterial] = Field(min_length=1)
+    stiffness_material: str = "pet_mylar"
+    stiffness_width: Quantity("length", gt=0) = "1 mm"
+    stiffness_thicknesses: list[Quantity("length", gt=0)] = Field(
+        default_factory=lambda: ["6.25 um", "12.5 um"], min_length=1
+    )
+    stiffness_lengths: list[Quantity("length", gt=0)] = Field(
+        default_factory=lambda: ["0.0625 mm", "0.25 mm"], min_length=2, max_length=2
+    )
+    stiffness_points: int = Field(default=101, ge=2, le=10001)
+    fatigue: FlexureFatigue | None = None
+
+    @model_validator(mode="after")
+    def _angle_and_range(self):
+        if not self.joint_angle < 3.141592653589793:
+            raise ValueError("joint_angle is the angle between the links: less than 180 deg")
+        lo, hi = self.stiffness_lengths
+        if not lo < hi:
+            raise ValueError("stiffness_lengths must be [min, max] with min < max")
+        return self
+
+
+class ThoraxModeStudy(Strict):
+    """``[studies.thorax_modes]``: the linear 2-DOF thorax of eqs. (4)–(7) with the
+    paper's printed parameters (in its actuator input angles): natural frequencies, modes
+    and damping, and the frequency response of the flapping (in-phase) and rotation
+    (out-of-phase) modes from ``frequency_min`` to ``frequency_max`` (Figs. 10–11)."""
+
+    transmission_ratio: PositiveFloat
+    rotation_ratio: PositiveFloat
+    spar_stiffness: Quantity("rotational_stiffness", gt=0)
+    differential_stiffness: Quantity("rotational_stiffness", ge=0)
+    flap_damping: Quantity("rotational_damping", ge=0)
+    rotation_damping: Quantity("rotational_damping", ge=0)
+    flap_inertia: Quantity("moment_of_inertia", gt=0)
+    rotation_inertia: Quantity("moment_of_inertia", gt=0)
+    frequency_min: Quantity("frequency", gt=0) = "10 Hz"
+    frequency_max: Quantity("frequency", gt=0) = "200 Hz"
+    points: int = Field(default=381, ge=11, le=20001)
+
+    @model_validator(mode="after")
+    def _range(self):
+        if not self.frequency_min < self.frequency_max:
+            raise ValueError("frequency_min must be below frequency_max")
+        return self
+
+
+class WingDifferentialStudy(Strict):
+    """``[studies.wing_differential]``: the wing rotation β at ``spar_phase`` (α2 − α1)
+    from the transmission's exact differential, beside its small-angle (linear) value,
+    and β over the whole phase range the wing assembles in."""
+
+    spar_phase: Quantity("angle") = "12 deg"
+    points: int = Field(default=201, ge=11, le=20001)
+
+
+class TrajectoryStudy(Strict):
+    """``[studies.trajectory]``: a split-cycle wing trajectory (Fig. 15b) — stroke and
+    rotation amplitudes, angle of attack, ``downstroke_fraction`` of the period, flips
+    from ``flip_start`` for ``flip_duration`` (fractions of the period, about each
+    reversal) — and the two actuator deflections that make it through the design's
+    transmissions (inverse kinematics, checked by the forward map)."""
+
+    frequency: Quantity("frequency", gt=0) = "150 Hz"
+    stroke_amplitude: Quantity("angle", gt=0) = "70 deg"
+    rotation_amplitude: Quantity("angle", gt=0) = "45 deg"
+    angle_of_attack: Quantity("angle", gt=0) = "30 deg"
+    downstroke_fraction: float = Field(default=0.7, gt=0, lt=1)
+    flip_start: float = Field(default=-0.1, gt=-0.5, le=0)
+    flip_duration: float = Field(default=0.2, gt=0, lt=0.5)
+    points: int = Field(default=401, ge=21, le=20001)
+
+
+class ForceSensingStudy(Strict):
+    """``[studies.force_sensing]``: a square spar of ``side`` and ``youngs_modulus`` with
+    strain gauges at ``gauge_positions`` from its root (eq. 8–10): the force resolution
+    of one gauge for a load at ``load_position`` and of the two-gauge reconstruction,
+    from the smallest readable strain ``strain_resolution``."""
+
+    youngs_modulus: Quantity("pressure", gt=0) = "3 GPa"
+    side: Quantity("length", gt=0) = "0.5 mm"
+    spar_length: Quantity("length", gt=0) = "10 mm"
+    gauge_positions: list[Quantity("length", ge=0)] = Field(min_length=2, max_length=2)
+    load_position: Quantity("length", gt=0) = "10 mm"
+    strain_resolution: PositiveFloat = 1e-7
+
+    @model_validator(mode="after")
+    def _on_the_spar(self):
+        x1, x2 = self.gauge_positions
+        if x1 == x2:
+            raise ValueError("the two gauges must be at different positions")
+        if max(x1, x2) >= self.load_position or self.load_position > self.spar_length:
+            raise ValueError("the load must be outboard of both gauges and on the spar")
+        return self
+
+
+class ForceControlStudy(Strict):
+    """``[studies.force_control]``: a PD loop on the plant of eq. (11)
+    (``plant_mass``, ``plant_stiffness``, ``plant_damping_ratio``) tracking a sawtooth
+    force of ±``reference_amplitude`` and ``reference_period`` (rising over
+    ``rise_fraction`` of it) for ``duration`` (Fig. 16). Gains by pole placement at
+    ``bandwidth`` with ``damping_ratio``, or given as ``proportional_gain`` and
+    ``derivative_gain`` (one way or the other; an unstable pair is refused)."""
+
+    plant_mass: Quantity("mass", gt=0)
+    plant_stiffness: Quantity("stiffness", gt=0)
+    plant_damping_ratio: float = Field(ge=0)
+    reference_amplitude: Quantity("force", gt=0) = "0.2 N"
+    reference_period: Quantity("time", gt=0) = "0.05 s"
+    rise_fraction: float = Field(default=0.9, gt=0, le=1)
+    duration: Quantity("time", gt=0) = "0.2 s"
+    bandwidth: Quantity("frequency", gt=0) | None = None
+    damping_ratio: PositiveFloat = 0.7
+    proportional_gain: FiniteFloat | None = None
+    derivative_gain: Quantity("time") | None = None
+    points: int = Field(default=4001, ge=101, le=200001)
+
+    @model_validator(mode="after")
+    def _one_rule(self):
+        given = (self.proportional_gain is not None, self.derivative_gain is not None)
+        if not ((self.bandwidth is not None and not any(given))
+                or (self.bandwidth is None and all(given))):  # fmt: skip
+            raise ValueError("give bandwidth (pole placement) or both proportional_gain and "
+                             "derivative_gain")  # fmt: skip
+        return self
+
+
 class Studies(Strict):
     """``[studies]``: optional trade studies run with the design."""
 
@@ -174,9 +361,22 @@ class Studies(Strict):
     tec_linkage: TECLinkageStudy | None = None
     free_play: FreePlayStudy | None = None
     control_moments: ControlMomentStudy | None = None
+    two_stage: TwoStageStudy | None = None
+    flexures: FlexureStudy | None = None
+    thorax_modes: ThoraxModeStudy | None = None
+    wing_differential: WingDifferentialStudy | None = None
+    trajectory: TrajectoryStudy | None = None
+    force_sensing: ForceSensingStudy | None = None
+    force_control: ForceControlStudy | None = None
 
     TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments")
     """The studies of a prescribed-stroke vehicle on a TEC linkage."""
+
+    MFI: ClassVar[tuple[str, ...]] = (
+        "two_stage", "flexures", "thorax_modes", "wing_differential", "trajectory",
+        "force_sensing", "force_control",
+    )  # fmt: skip
+    """The studies of the MFI thorax (an ``mfi-thorax`` transmission)."""
 
     CRANK: ClassVar[tuple[str, ...]] = (
         "gear_ratio", "phase_portraits", "aero_torque", "strength", "transient",
