@@ -39,6 +39,7 @@ DIMENSIONS: dict[str, str] = {
     "pressure": "Pa",
     "velocity": "m/s",
     "power": "W",
+    "piezoelectric_coefficient": "m/V",
     "dimensionless": "",
 }
 
@@ -193,6 +194,7 @@ def _allowed(dimension: str) -> str:
         "velocity": '"2 m/s"',
         "rotational_damping": '"1e-6 N*m*s/rad"',
         "pressure": '"69 MPa"',
+        "piezoelectric_coefficient": '"-950 pm/V"',
     }
     ex = examples.get(dimension)
     base = f"expected a {dimension} with units"

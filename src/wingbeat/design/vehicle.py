@@ -3,12 +3,13 @@
 A design file is a set of component tables, each with a ``type`` (registries in :mod:`wingbeat.design.components`)::
 
     [meta]          name, description
-    [actuator]      type = "dc-motor" | "linear-piezo"
-    [drive]         type = "dc-supply" | "sinusoid"
-    [transmission]  type = "crank-slider" | "balance-bar-differential" | "hybrid-four-bar"
+    [actuator]      type = "dc-motor" | "linear-piezo" | "unimorph" | "servo"
+    [drive]         type = "dc-supply" | "sinusoid" | "spar-sinusoids" | "prescribed-stroke"
+    [transmission]  type = "crank-slider" | "balance-bar-differential" | "hybrid-four-bar" |
+                    "tec-linkage" | "mfi-thorax" (four actuator inputs)
     [wings]         type = "rectangular-plate" | "inertia-table" (one wing, mirrored) |
                     "left-right" (with [wings.left], [wings.right]), with [wings.rotation]
-                    type = "passive" | "fixed" | "correlated"
+                    type = "passive" | "fixed" | "correlated" | "driven"
     [aerodynamics]  type = "stroke-torque" | "passive-rotation" | "stroke-plane"
     [body]          yaw_inertia (optional: the airframe's inertia for yaw accelerations)
     [solver]        transient_periods, samples_per_period, rtol, atol
@@ -201,7 +202,11 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
 
     The actuator drives the transmission's input; the transmission carries the left and
     the right wing (``wings.sides()``: one wing mirrored, or a ``left-right`` pair); each
-    wing gets the aerodynamic model; the drive feeds the actuator.
+    wing gets the aerodynamic model; the drive feeds the actuator. A transmission with
+    several inputs (its ``inputs``, e.g. the ``mfi-thorax``'s four spar actuators) gets one
+    actuator of the ``[actuator]`` table on each, and the drive gives one signal per input
+    (its ``build_inputs(inputs)``, or its one signal repeated). A transmission that sets
+    the wings' rotation (``drives_rotation``) needs ``driven`` rotation, and only it.
     """
     act_t, tr_t, wings_t, aero_t = (
         design.actuator,
@@ -229,6 +234,14 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
     if kinematic:
         return prescribed_stroke_system(design)
     rot = wings_t.rotation
+    if getattr(tr_t, "drives_rotation", False) != getattr(rot, "driven", False):
+        if getattr(rot, "driven", False):
+            why, allowed = (f"the {tr_t.type} transmission does not turn the wings about their "
+                            "hinges", '"passive", "fixed" or "correlated"')  # fmt: skip
+        else:
+            why, allowed = (f"the {tr_t.type} transmission sets the wings' rotation (by the "
+                            "phase of its spars)", '"driven"')  # fmt: skip
+        raise DesignError("wings.rotation.type", rot.type, why, allowed)
     if rot.type == "correlated" and rot.reference_amplitude is None:  # "kinematic"
         if not hasattr(tr_t, "neutral_half_stroke"):
             raise DesignError("wings.rotation.reference_amplitude", "kinematic",
@@ -248,12 +261,17 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
     with under("transmission"):
         kin = tr_t.kinematics(passive, key="transmission")
         flexures = tr_t.flexure_stiffness(key="transmission")
+    inputs = getattr(tr_t, "inputs", ("input",))  # one actuator and one signal per input
     with under("actuator"):
-        actuator = act_t.build()  # a gear train's errors carry their key path
+        actuators = tuple(act_t.build() for _ in inputs)  # a gear train's errors carry their key
     with under("drive"):
-        drive = design.drive.build()
+        build_inputs = getattr(design.drive, "build_inputs", None)
+        if build_inputs is not None:
+            drives = build_inputs(inputs)
+        else:
+            drives = tuple(design.drive.build() for _ in inputs)
     if design.drive.type == "dc-supply" and (
-        kin.advancing is None or not hasattr(actuator, "speed_guess")
+        kin.advancing is None or not hasattr(actuators[0], "speed_guess")
     ):
         raise DesignError(
             "drive.type", design.drive.type,
@@ -265,8 +283,8 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
         kinematics=kin,
         wings=tuple(wings),
         flexure_stiffness=flexures,
-        actuators=(actuator,),
-        drives=(drive,),
+        actuators=actuators,
+        drives=drives,
         constraint=tr_t.constraint(kin),
     )
 

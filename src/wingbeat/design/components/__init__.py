@@ -31,17 +31,20 @@ ACTUATORS = {
     "dc-motor": actuators.DCMotorTable,
     "linear-piezo": actuators.LinearPiezoTable,
     "servo": actuators.ServoTable,
+    "unimorph": actuators.UnimorphTable,
 }
 DRIVES = {
     "dc-supply": drives.DCSupplyTable,
     "sinusoid": drives.SinusoidTable,
     "prescribed-stroke": drives.PrescribedStrokeTable,
+    "spar-sinusoids": drives.SparSinusoidsTable,
 }
 TRANSMISSIONS = {
     "crank-slider": transmissions.CrankSliderTable,
     "balance-bar-differential": transmissions.BalanceBarTable,
     "hybrid-four-bar": transmissions.HybridFourBarTable,
     "tec-linkage": transmissions.TECLinkageTable,
+    "mfi-thorax": transmissions.MFIThoraxTable,
 }
 WINGS = {
     "rectangular-plate": wings.RectangularPlateTable,

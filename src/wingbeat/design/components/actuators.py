@@ -11,9 +11,10 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from wingbeat.actuators.dc_motor import DCMotor, GearedMotor
-from wingbeat.actuators.piezo import LinearPiezoActuator
+from wingbeat.actuators.piezo import BendingActuator, LinearPiezoActuator
 from wingbeat.actuators.servo import BacklashServo
 from wingbeat.design.fields import NonNegativeFloat, PositiveFloat, Quantity, Strict
+from wingbeat.errors import under
 from wingbeat.mechanisms.gears import GearTrain
 
 
@@ -77,6 +78,53 @@ class LinearPiezoTable(Strict):
         return LinearPiezoActuator.from_force_amplitude(
             self.stiffness, self.force_amplitude, self.at_voltage_amplitude, self.bias_force
         )
+
+
+class UnimorphTable(Strict):
+    """``type = "unimorph"``: a piezo plate (e.g. PZN-PT) bonded on a passive substrate
+    (e.g. steel), lumped to its first bending mode at the tip — the tip stiffness and the
+    blocked force per volt of :meth:`~wingbeat.actuators.piezo.BendingActuator.unimorph`
+    (Euler-Bernoulli laminate; ``extension_length`` is a rigid extension beyond the active
+    length). The drive voltage is across the piezo; ``d31`` [m/V] is negative for a field
+    along the poling. The densities (optional) give the bender's mass for the record; the
+    lumped model neglects the actuator's inertia, as ``linear-piezo`` does."""
+
+    type: Literal["unimorph"]
+    piezo_thickness: Quantity("length", gt=0)
+    piezo_modulus: Quantity("pressure", gt=0)
+    d31: Quantity("piezoelectric_coefficient")
+    substrate_thickness: Quantity("length", gt=0)
+    substrate_modulus: Quantity("pressure", gt=0)
+    length: Quantity("length", gt=0)
+    width: Quantity("length", gt=0)
+    extension_length: Quantity("length", ge=0) = "0 m"
+    piezo_density: Quantity("density", gt=0) | None = None
+    substrate_density: Quantity("density", gt=0) | None = None
+    bias_force: Quantity("force") = "0 N"
+    rationale: str = ""
+
+    output: ClassVar[str] = "linear"
+
+    @field_validator("d31")
+    @classmethod
+    def _nonzero(cls, value):
+        if value == 0:
+            raise ValueError("must be non-zero (a piezo that does not strain cannot drive)")
+        return value
+
+    def bender(self) -> BendingActuator:
+        """The laminated bender (errors at ``actuator.<key>``)."""
+        with under("actuator"):
+            return BendingActuator.unimorph(
+                self.piezo_thickness, self.piezo_modulus, self.d31, self.substrate_thickness,
+                self.substrate_modulus, self.length, self.width, self.extension_length,
+                piezo_density=self.piezo_density, substrate_density=self.substrate_density,
+            )  # fmt: skip
+
+    def build(self) -> LinearPiezoActuator:
+        """The numerical actuator on its tip displacement."""
+        with under("actuator"):
+            return LinearPiezoActuator.from_bending_actuator(self.bender(), self.bias_force)
 
 
 class ServoTable(Strict):

@@ -7,7 +7,8 @@ the wing table, and checks that the wings' rotation is one it can work with.
   with any coefficient set); needs ``rotation = fixed``.
 - ``passive-rotation`` — the quasi-steady blade element of passively rotating wings
   (Whitney & Wood 2010): translational lift and drag at the angle of attack the wing's
-  own rotation gives, centre of pressure moving with α, rotational damping.
+  own rotation gives, centre of pressure moving with α, rotational damping (it reads ψ
+  and ψ̇ from the wing's motion, so it also serves wings whose rotation is ``driven``).
 - ``stroke-plane`` — lift and drag at an angle of attack set by the rotation
   (``correlated``: α(φ); ``fixed``: 90°), moments from ∫c r³ dr (Finio et al.).
 """
@@ -118,12 +119,13 @@ class StrokePlaneTable(Strict):
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
 
     def build(self, wings, key: str = "aerodynamics"):
-        """The model of one wing (DesignError if the wings rotate passively)."""
+        """The model of one wing (DesignError if the wings rotate passively or are turned
+        by the transmission)."""
         rot = wings.rotation
-        if rot.type == "passive":
+        if rot.coordinates or getattr(rot, "driven", False):
             raise DesignError(f"{key}.type", self.type,
-                              "prescribes the angle of attack; passively rotating wings need "
-                              "an aerodynamic model of their own rotation",
+                              "prescribes the angle of attack; passively rotating or driven "
+                              "wings need an aerodynamic model of their own rotation",
                               'type = "passive-rotation", or wings.rotation.type = '
                               '"correlated" / "fixed"')  # fmt: skip
         plan = _needs_plate(wings, key, self.type)

@@ -14,10 +14,14 @@ from pydantic import Field, model_validator
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import CrankSliderKinematics, DragParityKinematics, StrokeLock
 from wingbeat.dynamics.hybrid import HybridKinematics
+from wingbeat.dynamics.mfi_thorax import INPUTS, ThoraxKinematics
 from wingbeat.errors import AssemblyError, DesignError, ParameterError, under
 from wingbeat.mechanisms.crank_slider import CrankSlider
 from wingbeat.mechanisms.differential import FLEXURE_NAMES, BalanceBarDifferential
+from wingbeat.mechanisms.fourbar import FourBar
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission
+from wingbeat.mechanisms.two_stage import SliderCrank, TwoStageTransmission, rocker_toggle_angles
+from wingbeat.mechanisms.wing_differential import WingDifferential
 from wingbeat.structures import Flexure, material
 
 
@@ -178,7 +182,14 @@ class HybridFourBarTable(Strict):
         return None
 
 
-__all__ = ["BalanceBarTable", "CrankSliderTable", "FlexureTable", "HybridFourBarTable"]
+__all__ = [
+    "BalanceBarTable",
+    "CrankSliderTable",
+    "FlexureTable",
+    "HybridFourBarTable",
+    "MFIThoraxTable",
+    "TECLinkageTable",
+]
 
 
 class TECLinkageTable(Strict):
@@ -224,3 +235,109 @@ class TECLinkageTable(Strict):
                               "is more than a TEC arm can turn (the linkage's turning limit)",
                               "at most 90 deg") from None  # fmt: skip
         return tec
+
+
+class MFIThoraxTable(Strict):
+    """``type = "mfi-thorax"``: the Berkeley MFI thorax (Yan et al. 2001; docs/models.md
+    §21–29). Per wing a leading and a lagging spar, each turned by its own actuator through
+    a two-stage transmission — a slider-crank (``crank_radius`` BC, ``coupler_length``
+    AB) into a four-bar (``four_bar_ground`` CF, ``four_bar_input`` CD,
+    ``four_bar_coupler`` DE, ``four_bar_output`` EF, assembly ``branch``; rest at
+    ``nominal_input_angle``, default the middle of the input link's range) — and a wing
+    differential of two spars ``spar_length`` long, ``spar_separation`` apart, which turns
+    the spar azimuths into stroke and rotation. Both spars have the same geometry.
+    ``spar_stiffness`` acts on each spar angle, ``differential_stiffness`` on their phase
+    α2 − α1. ``stroke`` is the actuator deflection amplitude the design is driven through:
+    the transmission must assemble over ±stroke and the differential at the largest spar
+    phase that gives. Four linear inputs (:attr:`inputs`); the transmission sets ψ, so the
+    wings' rotation is ``driven``."""
+
+    type: Literal["mfi-thorax"]
+    crank_radius: Quantity("length", gt=0)
+    coupler_length: Quantity("length", gt=0)
+    four_bar_ground: Quantity("length", gt=0)
+    four_bar_input: Quantity("length", gt=0)
+    four_bar_coupler: Quantity("length", gt=0)
+    four_bar_output: Quantity("length", gt=0)
+    branch: Literal[1, -1] = 1
+    nominal_input_angle: Quantity("angle") | None = None
+    spar_length: Quantity("length", gt=0) = "4 mm"
+    spar_separation: Quantity("length", gt=0) = "1 mm"
+    spar_stiffness: Quantity("rotational_stiffness", ge=0)
+    differential_stiffness: Quantity("rotational_stiffness", ge=0)
+    stroke: Quantity("length", gt=0)
+
+    input: ClassVar[str] = "linear"
+    inputs: ClassVar[tuple[str, ...]] = INPUTS
+    rotation_coordinates_optional: ClassVar[bool] = True
+    drives_rotation: ClassVar[bool] = True
+
+    _FOUR_BAR_KEYS: ClassVar[dict[str, str]] = {
+        "ground": "four_bar_ground", "input": "four_bar_input",
+        "coupler": "four_bar_coupler", "output": "four_bar_output",
+    }  # fmt: skip
+
+    def spar_transmission(self, key: str = "transmission") -> TwoStageTransmission:
+        """One spar's two-stage transmission (DesignError naming ``key.<link>`` if a link or
+        the rest angle is off)."""
+        try:
+            fb = FourBar(ground=self.four_bar_ground, input=self.four_bar_input,
+                         coupler=self.four_bar_coupler, output=self.four_bar_output,
+                         branch=self.branch)  # fmt: skip
+        except ParameterError as err:
+            raise DesignError(f"{key}.{self._FOUR_BAR_KEYS.get(err.key, err.key)}", err.value,
+                              err.problem, err.allowed) from None  # fmt: skip
+        lo, hi = rocker_toggle_angles(fb)
+        theta0 = self.nominal_input_angle
+        with under(key):
+            return TwoStageTransmission(SliderCrank(self.crank_radius, self.coupler_length), fb,
+                                        0.5 * (lo + hi) if theta0 is None else theta0)  # fmt: skip
+
+    def differential(self, key: str = "transmission") -> WingDifferential:
+        """The wing differential (DesignError naming ``key.spar_separation`` if h > L)."""
+        with under(key):
+            return WingDifferential(self.spar_length, self.spar_separation)
+
+    def check(self, key: str = "transmission") -> tuple[TwoStageTransmission, WingDifferential]:
+        """The spar transmission and the differential, checked over ±``stroke``: the
+        transmission must assemble there and the largest spar phase it gives,
+        ``α(stroke) − α(−stroke)``, must stay below ``asin(h/L)`` (DesignError naming
+        ``key.stroke`` with the largest stroke allowed)."""
+        tr, diff = self.spar_transmission(key), self.differential(key)
+        s = self.stroke
+        lo, hi = tr.toggle_deflections()
+        reach = min(-lo, hi)
+        try:
+            tr.check_stroke((-s, s), key=f"{key}.stroke")
+        except AssemblyError:
+            raise DesignError(f"{key}.stroke", f"{s * 1e6:.4g} um",
+                              "drives the two-stage transmission to or past a singular position",
+                              f"a stroke below {reach * 1e6:.4g} um (the four-bar's singular "
+                              f"positions are at {lo * 1e6:.4g} and {hi * 1e6:.4g} um)") from None  # fmt: skip
+        limit = diff.max_phase
+        phase = float(tr.spar_angle(s) - tr.spar_angle(-s))
+        if not phase < limit:
+            xs = np.linspace(0.0, reach, 4001)[1:-1]
+            ok = np.asarray(tr.spar_angle(jnp.asarray(xs)) - tr.spar_angle(jnp.asarray(-xs)))
+            most = xs[np.flatnonzero(ok < limit)[-1]] if np.any(ok < limit) else 0.0
+            raise DesignError(f"{key}.stroke", f"{s * 1e6:.4g} um",
+                              f"gives a spar phase of up to {np.degrees(phase):.4g} deg, past "
+                              f"the differential's assembly limit asin(h/L) = "
+                              f"{np.degrees(limit):.4g} deg",
+                              f"a stroke below {most * 1e6:.4g} um, or a larger "
+                              "spar_separation / spar_length")  # fmt: skip
+        return tr, diff
+
+    def kinematics(self, passive_rotation: bool, key: str = "transmission"):
+        """Coordinates: the four actuator tips (:data:`~wingbeat.dynamics.mfi_thorax.INPUTS`)."""
+        tr, diff = self.check(key)
+        return ThoraxKinematics(leading=tr, lagging=tr, differential=diff)
+
+    def flexure_stiffness(self, key: str = "transmission"):
+        """``(k_s, k_s, k_d)`` per wing (left, right) [N m/rad]."""
+        per_wing = [self.spar_stiffness, self.spar_stiffness, self.differential_stiffness]
+        return jnp.asarray(per_wing * 2)
+
+    def constraint(self, kinematics):
+        """No constraint."""
+        return None

@@ -15,7 +15,9 @@ paper's Table I). ``[wings.rotation]`` says what ψ is:
 - ``correlated`` — no coordinate: the angle of attack follows the stroke angle
   (``mid_stroke_angle_of_attack`` at φ = 0 rising to ``end_stroke_angle_of_attack`` at
   ±``reference_amplitude``), and the wing has inertia about the stroke axis only
-  (the 1-DOF model of Finio et al.).
+  (the 1-DOF model of Finio et al.);
+- ``driven`` — no coordinate, no hinge spring: the transmission sets ψ (the MFI thorax's
+  wing differential turns the wing by the phase of its two spars).
 """
 
 from __future__ import annotations
@@ -93,10 +95,21 @@ class CorrelatedRotation(Strict):
                                    self.end_stroke_angle_of_attack)  # fmt: skip
 
 
+class DrivenRotation(Strict):
+    """``type = "driven"``: the transmission sets ψ (no coordinate, no hinge spring); only
+    on a transmission that drives the rotation (``mfi-thorax``)."""
+
+    type: Literal["driven"]
+
+    coordinates: ClassVar[bool] = False
+    driven: ClassVar[bool] = True
+
+
 ROTATIONS = {
     "passive": PassiveRotation,
     "fixed": FixedRotation,
     "correlated": CorrelatedRotation,
+    "driven": DrivenRotation,
 }
 """``[wings.rotation]`` types: the one place a rotation model is registered."""
 
