@@ -32,6 +32,7 @@ components in closed form, so the two can be compared (``tests/unit/test_mfi_tho
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -111,9 +112,13 @@ def linearise(system, y0=None):
     """
     n = len(system.coordinate_names)
     q0 = jnp.zeros(n) if y0 is None else jnp.asarray(y0)[:n]
-    M = jax.hessian(lambda v: system.kinetic_energy(q0, v))(jnp.zeros(n))
-    K = jax.hessian(system.potential_energy)(q0)
-    return M, K
+    return _hessians(system, q0)
+
+
+@eqx.filter_jit
+def _hessians(system, q0):
+    M = jax.hessian(lambda v: system.kinetic_energy(q0, v))(jnp.zeros_like(q0))
+    return M, jax.hessian(system.potential_energy)(q0)
 
 
 def linear_thorax(system, wing: int = 0) -> LinearThorax:
