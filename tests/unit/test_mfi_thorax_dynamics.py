@@ -34,16 +34,16 @@ description = "Berkeley MFI thorax (Yan et al. 2001) as a Lagrangian system"
 
 [actuator]
 type = "unimorph"
-# PZN-PT on steel, as the MFI's unimorphs (Yan et al. 2001: 150 um PZN-PT on 50 um
-# steel). The PZN-PT constants are assumed, plausible single-crystal values (not from the
-# paper): E_p = 10 GPa, d31 = -950 pm/V.
+# PZN-PT on steel, 5 mm x 1 mm, as the MFI's unimorphs (Yan et al. 2001: 150 um PZN-PT
+# on 50 um steel). The paper gives no PZN-PT constants: E_p = 12 GPa and d31 = -1.4 nm/V
+# are assumed (the order of [001]-poled PZN-8%PT crystals), as in docs/models.md section 27.
 piezo_thickness = "150 um"
-piezo_modulus = "10 GPa"
-d31 = "-950 pm/V"
+piezo_modulus = "12 GPa"
+d31 = "-1.4 nm/V"
 substrate_thickness = "50 um"
 substrate_modulus = "193 GPa"
 length = "5 mm"
-width = "1.5 mm"
+width = "1 mm"
 
 [drive]
 type = "spar-sinusoids"
@@ -112,8 +112,8 @@ def test_autodiff_linearisation_equals_the_closed_form_linear_thorax(system):
     w2 = np.linalg.eigvals(np.linalg.solve(M[:2, :2], K[:2, :2])).real
     f = np.sort(np.sqrt(w2) / (2 * np.pi))
     np.testing.assert_allclose(f, np.sort(np.asarray(lin.natural_frequencies())), rtol=1e-8)
-    # the example design: flapping 82.24 Hz, rotation 30.99 Hz (the report's numbers)
-    np.testing.assert_allclose(np.asarray(lin.natural_frequencies()), [82.238, 30.994], rtol=1e-4)
+    # the example design: flapping 81.63 Hz, rotation 30.95 Hz (the report's numbers)
+    np.testing.assert_allclose(np.asarray(lin.natural_frequencies()), [81.633, 30.954], rtol=1e-4)
 
 
 def test_linear_thorax_refuses_a_flap_rotation_product_of_inertia(system):
