@@ -151,7 +151,7 @@ BAD = {
         'type = "linear-piezo"\n',
         "",
         r"^wingbeat: error: actuator\.type: needs a type \(got None; one of 'dc-motor', "
-        r"'linear-piezo', 'servo'\)",
+        r"'linear-piezo', 'servo', 'unimorph'\)",
     ),
     "crank_cannot_turn": (
         MOTOR,
