@@ -214,12 +214,15 @@ class StrokeAmplitudeLoop(eqx.Module):
 
     def system_at(self, u):
         """The system with drive j's amplitude set to ``u · a_j / a_0`` (u [V]; a copy)."""
-        ratios = self.drive_ratios()
-        drives = tuple(
-            eqx.tree_at(lambda d: d.amplitude, d, u * r)
-            for d, r in zip(self.system.drives, ratios, strict=True)
-        )
-        return eqx.tree_at(lambda s: s.drives, self.system, drives)
+        return _with_amplitude(self.system, u, self.drive_ratios())
+
+
+def _with_amplitude(system, u, ratios):
+    """A copy of ``system`` whose drive j has amplitude ``u · ratios[j]`` (u may be traced)."""
+    drives = tuple(
+        eqx.tree_at(lambda d: d.amplitude, d, u * ratios[j]) for j, d in enumerate(system.drives)
+    )
+    return eqx.tree_at(lambda s: s.drives, system, drives)
 
 
 def stroke_loop_gains(
@@ -384,10 +387,7 @@ def _arrays(tree):
 @eqx.filter_jit
 def _period(system, ratios, y0, t0, u, measure, samples, rtol, atol, max_steps):
     """One stroke at drive amplitude ``u`` (traced) from state ``y0`` at ``t0`` [s]."""
-    drives = tuple(
-        eqx.tree_at(lambda d: d.amplitude, d, u * ratios[j]) for j, d in enumerate(system.drives)
-    )
-    sys_k = eqx.tree_at(lambda s: s.drives, system, drives)
+    sys_k = _with_amplitude(system, u, ratios)
     period = sys_k.period
     t1 = t0 + period
     ts = t0 + period * jnp.linspace(0.0, 1.0, samples)
