@@ -64,7 +64,7 @@ _SLUGS = {
     "mN·m": "mN_m", "mW": "mW", "A": "A", "V": "V", "rpm": "rpm", "µm": "um", "mm": "mm",
     "s": "s", "ms": "ms", "%": "pct", "mN/mm": "mN_per_mm", "mN·mm/rad": "mN_mm_per_rad",
     "rad/m": "rad_per_m", "deg/s": "deg_s", "g·mm²": "g_mm2", "MPa": "MPa", "m/s": "m_s", "1": "",
-    "µN": "uN",
+    "µN": "uN", "deg/V": "deg_per_V",
 }  # fmt: skip
 
 DEG = 180.0 / math.pi
@@ -275,6 +275,11 @@ _ALL += [
         ("joint_angle", "angle between the links at the joint", False),
     ),
     _q("stiffness_ratio", "stiffness ratio", "1", "1"),
+    _q("free_deflection", "unloaded actuator tip deflection", "m", "µm", 1e6, True),
+    _q("blocked_force", "actuator blocked force", "N", "mN", 1e3, True),
+    _q("stroke_number", "stroke (wingbeat) number", "1", "1"),
+    _q("settled_stroke", "first stroke from which the error stays within tolerance", "1", "1"),
+    _q("stroke_gain", "half stroke per volt of drive, linearised", "rad/V", "deg/V", DEG),
     _q("differential_ratio", "spar length over spar separation, L/h", "1", "1"),
     _q("spar_ratio", "transmission ratio dθ/dδ", "rad/m", "rad/m"),
     _q("input_swing", "actuator input between the singular positions", "m", "µm", 1e6),

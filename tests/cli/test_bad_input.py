@@ -403,3 +403,49 @@ def test_check_accepts_hybrid_actuator(tmp_path):
         "valid design 'hybrid-actuator' (linear-piezo → hybrid-four-bar → rectangular-plate "
         "(correlated rotation, stroke-plane); forced at 30 Hz; 1 coordinate)"
     ) in proc.stdout
+
+
+MFI = CASES["mfi-thorax"].design_path.read_text()
+
+
+def _edit_mfi(old: str, new: str) -> str:
+    assert MFI.count(old) == 1, old  # the edit must change exactly one line
+    return MFI.replace(old, new, 1)
+
+
+BAD_MFI = {
+    "mfi_stroke_past_singular": (
+        _edit_mfi('stroke = "46 um"', 'stroke = "60 um"'),
+        r"^wingbeat: error: transmission\.stroke: drives the two-stage transmission to or past "
+        r"a singular position .*a stroke below 48\.07 um",
+    ),
+    "mfi_spar_phase": (
+        _edit_mfi('spar_phase = "12 deg"', 'spar_phase = "20 deg"'),
+        r"^wingbeat: error: studies\.wing_differential\.spar_phase: the wing cannot assemble "
+        r"at this spar phase \(got '20 deg'; \|α2 − α1\| < 14\.48 deg",
+    ),
+    "mfi_unreachable_trajectory": (
+        _edit_mfi('stroke_amplitude = "70 deg"', 'stroke_amplitude = "88 deg"'),
+        r"^wingbeat: error: studies\.trajectory: the (leading|lagging) spar needs .* beyond its "
+        r"transmission's reach",
+    ),
+    "mfi_unstable_gains": (
+        _edit_mfi('bandwidth = "200 Hz"', 'proportional_gain = -2.0\nderivative_gain = "10 ms"'),
+        r"^wingbeat: error: studies\.force_control\.proportional_gain: closed loop unstable "
+        r"\(poles .*1 \+ K_p > 0",
+    ),
+    "mfi_study_on_a_crank_slider": (
+        APPARATUS + '\n[studies.force_sensing]\ngauge_positions = ["0.5 mm", "2.5 mm"]\n',
+        r"^wingbeat: error: studies\.force_sensing: this study needs an mfi-thorax transmission",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_MFI))
+def test_bad_mfi_design_exits_2_with_one_line(tmp_path, name):
+    _check_exit_2(tmp_path, *BAD_MFI[name], "check")
+
+
+def test_bad_mfi_run_writes_nothing(tmp_path):
+    # the study checks come before any study runs: `run` fails before writing
+    _check_exit_2(tmp_path, *BAD_MFI["mfi_unstable_gains"], "run")

@@ -172,3 +172,69 @@ def test_written_results_reload(run):
     )
     assert set(run.figures) >= {"two_stage", "flexure_stiffness", "frequency_response",
                                 "wing_differential", "trajectory", "force_tracking"}  # fmt: skip
+
+
+def test_nonlinear_thorax_steady_state(run):
+    """The design's own steady state (35 Hz): converged and stable, the power balance
+    closes, and its linearisation's frequencies are eq. (7) for the components'
+    parameters, written out here from the laminate and the linkage."""
+    from wingbeat.actuators.piezo import BendingActuator
+    from wingbeat.mechanisms.two_stage import yan2001_fig3
+
+    ss = run.summary["thorax_steady_state"]
+    assert ss["converged"] and ss["stable"], ss["message"]
+    assert ss["power_balance_residual"] < 1e-6
+    assert ss["drive_frequency_hz"] == pytest.approx(35.0)
+    # eq. (7) in actuator tip coordinates: κ1 = k_a + k_s T², κ_d = k_d T², λ = L/h
+    k_a = BendingActuator.unimorph(150e-6, 12e9, -1.4e-9, 50e-6, 193e9, 5e-3, 1e-3).stiffness
+    t = float(yan2001_fig3().transmission_ratio(0.0))
+    k1, kd, lam = k_a + 1.56e-6 * t**2, 1.25e-5 * t**2, 4.0
+    f1 = math.sqrt(2 * k1 / (t**2 * 1.6e-10)) / (2 * math.pi)
+    f2 = math.sqrt((k1 + 2 * kd) / (2 * lam**2 * t**2 * 1.0e-10)) / (2 * math.pi)
+    f = ss["resonance_hz_components"]
+    assert f["flap"] == pytest.approx(f1, rel=1e-4) and f["rotation"] == pytest.approx(f2, rel=1e-4)
+    # the orbit stays inside the differential's range; the exact stroke is near the linear
+    # maps' on the same deflections (small amplitude) but not equal to them
+    assert ss["spar_phase_deg_max"] < ss["spar_phase_deg_limit"]
+    assert ss["stroke_amp_deg"] == pytest.approx(ss["stroke_amp_deg_linear_map"], rel=0.1)
+    assert ss["stroke_amp_deg"] != pytest.approx(ss["stroke_amp_deg_linear_map"], rel=1e-3)
+    assert 5.0 < ss["stroke_amp_deg"] < 90.0 and ss["max_actuator_deflection_um"] < 46.0
+    ds = xr.load_dataset(run.out / "thorax_steady_state.nc")
+    assert {"stroke_linear_map", "rotation_linear_map", "spar_phase"} <= set(ds.data_vars)
+
+
+def test_stroke_by_stroke_control_holds_the_target(run):
+    """The loop on the nonlinear thorax settles at its target within the run, unsaturated,
+    at a drive between the start (35 V) and the steady state's linear estimate; its gain
+    is K_p = fraction / G."""
+    sc = run.summary["stroke_control"]
+    assert sc["success"] and not sc["saturated"], sc["message"]
+    assert sc["settled_stroke"] is not None and sc["settled_stroke"] < 100
+    assert sc["stroke_amp_deg_final"] == pytest.approx(25.0, rel=0.02)
+    assert sc["stroke_amp_deg_rms_error_last_10"] < 0.02 * 25.0
+    assert sc["voltage_V_initial"] == 35.0 and 35.0 < sc["voltage_V_final"] < 150.0
+    g = math.radians(sc["stroke_gain_deg_per_V"])  # rad/V
+    assert sc["proportional_gain_per_stroke"] == pytest.approx(0.2 / g, rel=1e-4)
+    # the undamped linear model's half stroke at 35 V is the gain times 35 V
+    ss = run.summary["thorax_steady_state"]
+    assert ss["stroke_amp_deg_linear_model"] == pytest.approx(
+        sc["stroke_gain_deg_per_V"] * 35.0, rel=1e-4
+    )
+    ds = xr.load_dataset(run.out / "stroke_control.nc")
+    assert ds.sizes["stroke_number"] == 100
+
+
+def test_unimorph_against_its_closed_forms(run):
+    """Wang & Cross's unimorph closed forms (docs/models.md §27) for the case's
+    PZN-PT/steel bender at the drive amplitude."""
+    a = run.summary["actuator"]
+    v, tp, ts, ep, es, d31, length, w = 35.0, 150e-6, 50e-6, 12e9, 193e9, 1.4e-9, 5e-3, 1e-3
+    big_a, big_b = es / ep, ts / tp
+    k = 1 + 4 * big_a * big_b + 6 * big_a * big_b**2 + 4 * big_a * big_b**3 + big_a**2 * big_b**4
+    free = 3 * length**2 * d31 * v * big_a * big_b * (1 + big_b) / (tp**2 * k)
+    blocked = (
+        3 * ep * w * tp * d31 * v * big_a * big_b * (1 + big_b) / (4 * length * (1 + big_a * big_b))
+    )
+    assert abs(a["free_deflection_um_at_drive_amplitude"]) == pytest.approx(free * 1e6, rel=1e-4)
+    assert abs(a["blocked_force_mN_at_drive_amplitude"]) == pytest.approx(blocked * 1e3, rel=1e-4)
+    assert a["actuator_stiffness_mN_per_mm"] == pytest.approx(blocked / free, rel=1e-4)

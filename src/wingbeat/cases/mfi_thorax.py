@@ -135,6 +135,38 @@ def comparison(run) -> list[Row]:
                         f"{one:.2f} (one gauge, tip load); {two:.2f} (two gauges)", "µN",
                         *holds(max(one, two) < ref, f"both below {ref:g} µN"),
                         "gauges at 0.5 and 2.5 mm from the root assumed (not given)"))  # fmt: skip
+    ss = s.get("thorax_steady_state")
+    if ss is not None:
+        f = ss["resonance_hz_components"]
+        meas = (PAPER["resonance_hz_measured_leading"], PAPER["resonance_hz_measured_lagging"])
+        rows.append(Row("f1, f2 of the thorax built from the components (its linearisation)",
+                        f"{meas[0]:g}; {meas[1]:g} (measured, leading; lagging spar)",
+                        f"{f['flap']:.1f}; {f['rotation']:.1f}", "Hz",
+                        *within([f["flap"], f["rotation"]], np.mean(meas), rel=0.25),
+                        "the flexure stiffnesses are assumed (0.125 mm polyester flexures) and "
+                        "the wing inertias are the paper's; the exact differential's λ = L/h = 4 "
+                        "(the paper's λ = 1.25) makes the rotation mode's inertia λ² J_r ten "
+                        "times the paper's"))  # fmt: skip
+        if ss.get("converged"):
+            rows.append(Row(f"nonlinear thorax at {ss['drive_frequency_hz']:g} Hz: ± stroke, "
+                            "exact (linear model)", "not printed (Fig. 11 shows the motion)",
+                            f"{ss['stroke_amp_deg']:.1f} ({ss['stroke_amp_deg_linear_model']:.1f})",
+                            "deg", NOT_COMPARABLE,
+                            note="a demonstration the paper did not do: the periodic steady "
+                            "state of the nonlinear thorax (exact transmissions and "
+                            "differential, quasi-steady aerodynamics) against the undamped "
+                            "2-DOF model of the same components at the same drive"))  # fmt: skip
+    sc = s.get("stroke_control")
+    if sc is not None:
+        settled = sc["settled_stroke"]
+        rows.append(Row("stroke-by-stroke amplitude control on the nonlinear thorax",
+                        "not done (proposed: control acts stroke by stroke)",
+                        f"±{sc['stroke_amp_deg_final']:.2f} at {sc['voltage_V_final']:.1f} V "
+                        f"(target ±{sc['stroke_amp_deg_target']:g})", "deg", NOT_COMPARABLE,
+                        note="a demonstration the paper did not do: a PD in velocity form on the "
+                        "drive amplitude, once per stroke, K_p from the linearised thorax; "
+                        + (f"settled (within 2 %) from stroke {settled}" if settled is not None
+                           else "not settled within 2 % in the strokes run")))  # fmt: skip
     fc = s.get("force_control")
     if fc is not None:
         rows.append(Row("PD force tracking of the Fig. 16 sawtooth, RMS error", "not printed",

@@ -386,11 +386,16 @@ def _check_studies(
     tec = d.transmission.type == "tec-linkage"
     for name in st.TEC:
         needs[name] = (tec, "a tec-linkage transmission on a prescribed-stroke drive")
+    mfi = d.transmission.type == "mfi-thorax"
+    for name in st.MFI:
+        needs[name] = (mfi, "an mfi-thorax transmission (the MFI thorax's spars)")
     for name, (ok, what) in needs.items():
         if getattr(st, name) is not None and not ok:
             raise DesignError(f"studies.{name}", "present", f"this study needs {what}",
                               "remove the table or change the components")  # fmt: skip
     _check_control_studies(design)
+    if mfi:
+        _check_mfi_studies(design)
     if d.variants and st.differential_lock is None and not tec:
         raise DesignError(
             "variants", sorted(d.variants),
@@ -409,6 +414,28 @@ def _check_studies(
             if key.split(".")[0] in ("variants", "meta", "studies"):
                 raise DesignError(f"variants.{name}.set", key, "a variant cannot change this",
                                   "keys of the component and solver tables")  # fmt: skip
+
+
+def _check_mfi_studies(design: VehicleDesign) -> None:
+    """The MFI studies' own limits, so ``wingbeat check`` finds them: the wing must
+    assemble at the differential study's spar phase, the trajectory must be reachable by
+    the spars and within ±``transmission.stroke``, the force loop must be stable."""
+    st, t = design.studies, design.transmission
+    if st.wing_differential is not None:
+        st.wing_differential.check(t.differential())
+    if st.trajectory is not None:
+        tr = t.spar_transmission()
+        st.trajectory.actuators(t.differential(), tr, tr, t.stroke)
+    if st.force_control is not None:
+        st.force_control.loop()
+    sc = st.stroke_control
+    if sc is not None:
+        u0 = getattr(design.drive, "amplitude", None)
+        if u0 is None or not sc.voltage_min <= u0 <= sc.voltage_max:
+            raise DesignError("studies.stroke_control.voltage_max", f"{sc.voltage_max:g} V",
+                              f"the loop starts at the drive's amplitude ({u0} V), which must "
+                              "lie within [voltage_min, voltage_max]",
+                              "limits around drive.amplitude")  # fmt: skip
 
 
 def _check_twists(design: VehicleDesign, trial: str = "design") -> None:

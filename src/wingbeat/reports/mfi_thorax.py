@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.ticker import NullFormatter
 
+from wingbeat.dynamics.mfi_thorax import INPUTS
 from wingbeat.quantities import quantity
 from wingbeat.reports import style
 from wingbeat.studies.mfi_thorax import MFIThoraxRun
@@ -75,6 +76,15 @@ def summary(r: MFIThoraxRun) -> dict:
     if c is not None:
         out[_key("tracking_rms_error")] = _f(c[1].rms_error_pct, 4)
     # per study
+    a = r.actuator
+    if a is not None:
+        out["actuator"] = {
+            _key("voltage", "drive_amplitude"): _f(a.voltage, 5),
+            _key("actuator_stiffness"): _d("actuator_stiffness", a.stiffness),
+            _key("free_deflection", "at_drive_amplitude"): _d("free_deflection",
+                                                              a.free_deflection),
+            _key("blocked_force", "at_drive_amplitude"): _d("blocked_force", a.blocked_force),
+        }  # fmt: skip
     t = r.two_stage
     if t is not None:
         out["two_stage"] = {
@@ -184,6 +194,58 @@ def summary(r: MFIThoraxRun) -> dict:
             _key("control_bandwidth"): _f(_loop_frequency(loop), 5),
             _key("plant_natural_frequency"): _f(loop.plant.natural_frequency, 5),
         }
+    ss = r.steady_state
+    if ss is not None:
+        sol, c = ss.run.solution, ss.run.cycle
+        block = {
+            _key("drive_frequency"): _f(1.0 / sol.period, 5) if sol.success else None,
+            "converged": bool(sol.success),
+            "message": sol.message,
+            _key("resonance", "components"): {"flap": _f(ss.natural_frequencies[0], 5),
+                                              "rotation": _f(ss.natural_frequencies[1], 5)},
+            _key("stroke_amp", "linear_model"): _d("stroke_amp", ss.linear_stroke_amplitude),
+            _key("rotation_amp", "linear_model"): _d("rotation_amp", ss.linear_rotation_amplitude),
+            _key("max_actuator_deflection", "linear_model"): _d(
+                "max_actuator_deflection", np.max(np.abs(ss.linear_deflection))),
+        }  # fmt: skip
+        if c is not None:
+            t = np.asarray(c.time)
+            mean = lambda v: np.trapezoid(v, t) / (t[-1] - t[0])  # noqa: E731
+            block.update({
+                _key("stroke_amp"): _d("stroke_amp", c.stroke_pp[0] / 2),
+                _key("rotation_amp"): _d("rotation_amp", c.rotation_amplitude[0]),
+                _key("stroke_amp", "linear_map"): _d("stroke_amp", np.ptp(ss.mapped_stroke) / 2),
+                _key("rotation_amp", "linear_map"): _d("rotation_amp",
+                                                       np.max(np.abs(ss.mapped_rotation))),
+                _key("max_actuator_deflection"): _d("max_actuator_deflection",
+                                                    np.max(np.abs(ss.deflection))),
+                _key("spar_phase", "max"): _d("spar_phase", np.max(np.abs(ss.spar_phase))),
+                _key("spar_phase", "limit"): _d("spar_phase", ss.max_phase),
+                _key("max_floquet_multiplier"): _f(sol.max_multiplier, 6),
+                "stable": bool(sol.stable),
+                _key("mean_lift", "per_wing"): _d("mean_lift", c.mean_lift[0]),
+                _key("mean_actuator_power"): _d("mean_actuator_power", mean(ss.run.power["actuator"])),
+                _key("power_balance_residual"): _f(ss.run.power_balance_residual, 3),
+            })  # fmt: skip
+        out["thorax_steady_state"] = block
+    sc = r.stroke_control
+    if sc is not None:
+        k = sc.run
+        last = slice(-10, None)
+        out["stroke_control"] = {
+            "success": bool(k.success),
+            "message": k.message,
+            _key("stroke_amp", "target"): _d("stroke_amp", k.target),
+            _key("stroke_amp", "final"): _d("stroke_amp", k.amplitude[-1]),
+            _key("stroke_amp", "rms_error_last_10"): _d(
+                "stroke_amp", np.sqrt(np.mean(np.asarray(k.error[last]) ** 2))),
+            _key("voltage", "final"): _f(k.command[-1], 5),
+            _key("voltage", "initial"): _f(k.command[0], 5),
+            _key("settled_stroke"): k.settled_stroke,
+            "saturated": bool(k.saturated),
+            _key("stroke_gain"): _d("stroke_gain", sc.gain),
+            _key("proportional_gain", "per_stroke"): _f(sc.loop.controller.proportional_gain, 5),
+        }  # fmt: skip
     return out
 
 
@@ -273,6 +335,35 @@ def datasets(r: MFIThoraxRun) -> dict[str, xr.Dataset]:
             coords={"time": _v("time", a.time, "time")},
             attrs={**meta, "forward_error_rad": a.forward_error},
         )  # fmt: skip
+    ss = r.steady_state
+    if ss is not None and ss.run.cycle is not None:
+        from wingbeat.reports.vehicle import datasets as vehicle_datasets
+
+        ds = vehicle_datasets(ss.run)["steady_state"]
+        # the four actuators' outputs as one (time, actuator) variable each
+        names = [v for v in ds.data_vars if str(v).startswith("actuator_")]
+        fields = sorted({str(v).split("_", 2)[2] for v in names})
+        ds = ds.drop_vars(names).assign_coords(actuator=list(INPUTS))
+        attrs = {"deflection": quantity("deflection").attrs(),
+                 "drive_force": quantity("drive_force").attrs(),
+                 "velocity": {"units": "m/s", "long_name": "actuator tip velocity"},
+                 "power": {"units": "W", "long_name": "actuator power"}}  # fmt: skip
+        for f in fields:
+            v = np.stack([ss.run.outputs[f"actuator_{k}_{f}"] for k in range(len(INPUTS))], -1)
+            ds[f"actuator_{f}"] = (("time", "actuator"), v,
+                                   attrs.get(f, {"units": "1", "long_name": f"actuator {f}"}))  # fmt: skip
+        ds["stroke_linear_map"] = ("time", ss.mapped_stroke, quantity("stroke").attrs())
+        ds["rotation_linear_map"] = ("time", ss.mapped_rotation, quantity("rotation").attrs())
+        ds["spar_phase"] = ("time", ss.spar_phase, quantity("spar_phase").attrs())
+        out["thorax_steady_state"] = ds
+    sc = r.stroke_control
+    if sc is not None:
+        ds = sc.run.to_xarray().rename({"stroke": "stroke_number", "amplitude": "stroke_amp",
+                                        "phi": "stroke"})  # fmt: skip
+        ds["stroke_amp"].attrs.update(quantity("stroke_amp").attrs())
+        ds["stroke"].attrs.update(quantity("stroke").attrs())
+        ds.attrs.update(meta)
+        out["stroke_control"] = ds
     c = r.force_control
     if c is not None:
         _, k = c
@@ -305,6 +396,10 @@ def figures(r: MFIThoraxRun) -> dict:
         out["trajectory"] = _fig_trajectory(r)
     if r.force_control is not None:
         out["force_tracking"] = _fig_tracking(r)
+    if r.steady_state is not None and r.steady_state.run.cycle is not None:
+        out["thorax_steady_state"] = _fig_steady(r)
+    if r.stroke_control is not None and len(r.stroke_control.run.amplitude):
+        out["stroke_control"] = _fig_stroke_control(r)
     return out
 
 
@@ -422,4 +517,51 @@ def _fig_tracking(r: MFIThoraxRun):
     fig.suptitle(f"PD force tracking, K_p = {float(loop.controller.proportional_gain):.3g}, "
                  f"K_d = {float(loop.controller.derivative_gain) * 1e3:.3g} ms: RMS "
                  f"{k.rms_error_pct:.2f} %, peak {k.peak_error_pct:.2f} % of the range")  # fmt: skip
+    return fig
+
+
+@style.styled
+def _fig_steady(r: MFIThoraxRun):
+    ss = r.steady_state
+    c = ss.run.cycle
+    phase = np.asarray(c.time) / c.period
+    fig, ax = style.figure(style.TWO_COLUMN, 4.2, 3, 1, sharex=True)
+    qs, qr, qd = quantity("stroke"), quantity("rotation"), quantity("deflection")
+    ax[0].plot(phase, qs.display(np.asarray(c.stroke)[:, 0]), color=style.CYCLE[0],
+               label="exact transmission and differential")  # fmt: skip
+    ax[0].plot(phase, qs.display(ss.mapped_stroke), "--", color=style.CYCLE[1],
+               label="linear maps on the same deflections")  # fmt: skip
+    ax[0].set(ylabel=qs.label)
+    ax[0].legend(loc="lower left", ncols=2)
+    ax[1].plot(phase, qr.display(np.asarray(c.rotation)[:, 0]), color=style.CYCLE[0])
+    ax[1].plot(phase, qr.display(ss.mapped_rotation), "--", color=style.CYCLE[1])
+    ax[1].set(ylabel=qr.label)
+    ax[2].plot(phase, qd.display(ss.deflection[:, 0]), color=style.CYCLE[2], label="leading spar")
+    ax[2].plot(phase, qd.display(ss.deflection[:, 1]), "--", color=style.CYCLE[3],
+               label="lagging spar")  # fmt: skip
+    ax[2].set(xlabel=quantity("cycle_phase").label, ylabel=qd.label)
+    ax[2].legend(loc="lower left", ncols=2)
+    f = 1.0 / c.period
+    fig.suptitle(f"Nonlinear thorax at {f:.3g} Hz, left wing: steady cycle (largest Floquet "
+                 f"multiplier {ss.run.solution.max_multiplier:.4f})")  # fmt: skip
+    return fig
+
+
+@style.styled
+def _fig_stroke_control(r: MFIThoraxRun):
+    sc = r.stroke_control
+    k = sc.run
+    fig, ax = style.figure(style.ONE_COLUMN, 3.8, 2, 1, sharex=True)
+    qa = quantity("stroke_amp")
+    n = np.arange(len(k.amplitude))
+    ax[0].plot(n, qa.display(np.asarray(k.amplitude)), "o-", ms=2.5, color=style.CYCLE[0],
+               label="measured, left wing")  # fmt: skip
+    ax[0].axhline(qa.display(k.target), color="0.3", ls="--", lw=0.8, label="target")
+    ax[0].set(ylabel=qa.label)
+    ax[0].legend(loc="lower right")
+    ax[1].step(n, k.command, where="post", color=style.CYCLE[1])
+    ax[1].set(xlabel=quantity("stroke_number").label, ylabel="drive amplitude [V]")
+    style.integer_ticks(ax[1].xaxis)
+    fig.suptitle(f"Stroke-by-stroke amplitude control on the nonlinear thorax "
+                 f"(K_p = {float(sc.loop.controller.proportional_gain):.3g} V/rad per stroke)")  # fmt: skip
     return fig

@@ -33,14 +33,21 @@ __all__ = [
     "MFIThoraxRun",
     "ThoraxModes",
     "TwoStageResult",
-    "check_force_control",
     "flexure_study",
     "force_control_study",
     "force_control_loop",
     "force_sensing_study",
     "is_mfi_thorax",
     "run_mfi_thorax",
+    "StrokeControl",
+    "UnimorphResult",
+    "unimorph_result",
+    "ThoraxSteadyState",
+    "linear_response",
+    "linear_stroke_gain",
+    "stroke_control_study",
     "thorax_mode_study",
+    "thorax_steady_state",
     "trajectory_study",
     "two_stage_study",
     "wing_differential_study",
@@ -319,12 +326,8 @@ def wing_differential_study(table, differential) -> DifferentialResult:
     ``studies.wing_differential.spar_phase`` if the wing cannot assemble there."""
     import jax.numpy as jnp
 
+    table.check(differential)
     lim = differential.max_phase
-    if not abs(table.spar_phase) < lim:
-        raise DesignError("studies.wing_differential.spar_phase",
-                          f"{np.degrees(table.spar_phase):g} deg",
-                          "the wing cannot assemble at this spar phase",
-                          f"|α2 − α1| < {np.degrees(lim):.4g} deg (asin(h/L))")  # fmt: skip
     lam = float(differential.ratio)
     d = table.spar_phase
     phases = np.linspace(-lim, lim, table.points) * (1 - 1e-9)
@@ -347,18 +350,7 @@ def trajectory_study(table, differential, leading, lagging, max_deflection=None)
     :class:`~wingbeat.control.wing_trajectory.ActuatorTrajectory` through the design's
     transmissions (AssemblyError / DesignError at ``studies.trajectory`` if a spar or
     actuator cannot reach it; ``max_deflection`` [m] bounds the actuators)."""
-    from wingbeat.control.wing_trajectory import SplitCycleTrajectory, inverse_kinematics
-
-    names = ("frequency", "stroke_amplitude", "rotation_amplitude", "angle_of_attack",
-             "downstroke_fraction", "flip_start", "flip_duration")  # fmt: skip
-    try:
-        traj = SplitCycleTrajectory(**{n: getattr(table, n) for n in names})
-    except ParameterError as err:
-        raise DesignError(f"studies.trajectory.{err.key}", err.value, err.problem,
-                          err.allowed) from None  # fmt: skip
-    act = inverse_kinematics(traj, differential, leading, lagging, n=table.points,
-                             max_deflection=max_deflection, key="studies.trajectory")  # fmt: skip
-    return traj, act
+    return table.trajectory(), table.actuators(differential, leading, lagging, max_deflection)
 
 
 # ----------------------------------------------------------------------------------------
@@ -405,37 +397,11 @@ def force_sensing_study(table) -> ForceSensingResult:
 # ----------------------------------------------------------------------------------------
 # PD force control (eq. 11, Fig. 16)
 # ----------------------------------------------------------------------------------------
-_FC = "studies.force_control"
-
-
 def force_control_loop(table):
     """The :class:`~wingbeat.control.force_loop.ForceTrackingLoop` of the
-    ``[studies.force_control]`` table: plant damping ``b_w = 2 ζ √(k_s m_s)``; gains by
-    pole placement at ``bandwidth`` or as given. DesignError at the table's gain keys if
-    the closed loop would be unstable."""
-    from wingbeat.control.force_loop import ForceTrackingLoop, SparForcePlant
-    from wingbeat.control.pd import PDController
-    from wingbeat.control.reference import Sawtooth
-
-    m, k = table.plant_mass, table.plant_stiffness
-    plant = SparForcePlant(m, 2.0 * table.plant_damping_ratio * np.sqrt(k * m), k)
-    if table.bandwidth is not None:
-        ctrl = plant.pole_placement_gains(table.bandwidth, table.damping_ratio)
-        where = f"{_FC}.bandwidth"
-    else:
-        ctrl = PDController(table.proportional_gain, table.derivative_gain)
-        where = f"{_FC}.proportional_gain"
-    ref = Sawtooth(table.reference_amplitude, table.reference_period, table.rise_fraction)
-    try:
-        return ForceTrackingLoop(plant, ctrl, ref)
-    except ParameterError as err:
-        raise DesignError(where, err.value, err.problem, err.allowed) from None
-
-
-def check_force_control(table) -> None:
-    """Validation of ``[studies.force_control]`` (used by ``wingbeat check``): the gains
-    must make the closed loop stable."""
-    force_control_loop(table)
+    ``[studies.force_control]`` table (its :meth:`loop`: DesignError at the table's gain
+    key if the closed loop would be unstable)."""
+    return table.loop()
 
 
 def force_control_study(table):
@@ -445,6 +411,195 @@ def force_control_study(table):
 
     loop = force_control_loop(table)
     return loop, simulate_force_tracking(loop, table.duration, n_samples=table.points)
+
+
+# ----------------------------------------------------------------------------------------
+# the nonlinear thorax at its drive, beside its linearisation
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ThoraxSteadyState:
+    """The design's periodic steady state beside its linearisation about rest (SI).
+
+    Attributes
+    ----------
+    run : VehicleRun
+        The steady state of the nonlinear thorax (solution, cycle, outputs, power).
+    linear : LinearThorax or None
+        The 2-DOF model of eqs. (4)–(7) built from the same components, in actuator tip
+        deflections (:func:`wingbeat.dynamics.mfi_thorax.linear_thorax`; undamped).
+    natural_frequencies : (2,) [Hz]
+        The linear model's flapping and rotation frequencies (NaN without it).
+    linear_deflection : (2,) complex [m]
+        The linear model's forced response of the leading and lagging actuator at the drive
+        frequency, ``(K − ω² M)⁻¹ F`` (NaN without it; undamped, so it grows without bound
+        near a natural frequency).
+    linear_stroke_amplitude, linear_rotation_amplitude : [rad]
+        Its ± stroke ``T |x1 + x2| / 2`` and rotation ``λ T |x2 − x1|``.
+    mapped_stroke, mapped_rotation : (n,) [rad]
+        The linear maps ``T (x1 + x2)/2``, ``λ T (x2 − x1)`` applied to the nonlinear
+        orbit's deflections (wing 0), beside its exact angles in ``run.cycle``.
+    deflection : (n, 4) [m]
+        The orbit's actuator deflections.
+    spar_phase : (n,) [rad]
+        α2 − α1 of wing 0 on the orbit (its limit: ``max_phase``).
+    max_phase : [rad]
+    """
+
+    run: object
+    linear: object | None
+    natural_frequencies: np.ndarray
+    linear_deflection: np.ndarray
+    linear_stroke_amplitude: float
+    linear_rotation_amplitude: float
+    mapped_stroke: np.ndarray
+    mapped_rotation: np.ndarray
+    deflection: np.ndarray
+    spar_phase: np.ndarray
+    max_phase: float
+
+    @property
+    def success(self) -> bool:
+        """The steady state converged."""
+        return bool(self.run.success)
+
+
+def thorax_steady_state(table, resolved, progress=None) -> ThoraxSteadyState:
+    """The ``[studies.thorax_steady_state]`` table: the design's steady state by
+    :func:`wingbeat.studies.vehicle.solve` (and its cycle, outputs and power balance), and
+    the linear model from the same components at the same drive. A solve that fails is
+    returned with its message (a transient that takes the spars past the differential's
+    phase limit ends in non-finite wing angles, and so fails)."""
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.dynamics.mfi_thorax import linear_thorax
+    from wingbeat.studies.flapping_cycle import flapping_cycle
+    from wingbeat.studies.vehicle import VehicleRun, cycle_outputs, solve
+
+    say = progress or (lambda _msg: None)
+    system = arrays_as_leaves(resolved.system)
+    kin = system.kinematics
+    nan2 = np.full(2, np.nan)
+    lin, freqs, xl, a_lin, r_lin = None, nan2, nan2 + 0j, np.nan, np.nan
+    t0 = float(kin.leading.transmission_ratio(0.0))
+    lam = float(kin.differential.ratio)
+    if table.linear:
+        lin = linear_thorax(system)
+        freqs = np.asarray(lin.natural_frequencies())
+        xl = linear_response(system, lin)
+        a_lin = t0 * abs(xl[0] + xl[1]) / 2
+        r_lin = lam * t0 * abs(xl[1] - xl[0])
+    say("thorax steady state (nonlinear)")
+    sol = solve(system, resolved.design.solver)
+    if not sol.success:
+        run = VehicleRun(resolved, sol, None, {}, {})
+        empty = np.zeros(0)
+        return ThoraxSteadyState(run, lin, freqs, xl, a_lin, r_lin, empty, empty,
+                                 np.zeros((0, 4)), empty, kin.differential.max_phase)  # fmt: skip
+    say("thorax cycle metrics")
+    cycle = flapping_cycle(system, sol)
+    outputs, power = cycle_outputs(system, sol)
+    q = np.asarray(sol.state)[:, :4]
+    a1, a2 = kin.spar_angles(jnp.asarray(q.T))
+    phase = np.asarray(a2[0] - a1[0])
+    return ThoraxSteadyState(
+        run=VehicleRun(resolved, sol, cycle, outputs, power), linear=lin,
+        natural_frequencies=freqs, linear_deflection=xl, linear_stroke_amplitude=float(a_lin),
+        linear_rotation_amplitude=float(r_lin), mapped_stroke=t0 * (q[:, 0] + q[:, 1]) / 2,
+        mapped_rotation=lam * t0 * (q[:, 1] - q[:, 0]), deflection=q, spar_phase=phase,
+        max_phase=kin.differential.max_phase,
+    )  # fmt: skip
+
+
+# ----------------------------------------------------------------------------------------
+# stroke-by-stroke amplitude control on the nonlinear thorax
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StrokeControl:
+    """The ``[studies.stroke_control]`` result (SI): ``loop`` (the
+    :class:`~wingbeat.control.stroke_loop.StrokeAmplitudeLoop`), ``run`` (its
+    :class:`~wingbeat.control.stroke_loop.StrokeLoopRun`) and ``gain`` G, the linearised
+    thorax's half stroke per volt at the drive frequency [rad/V] that set K_p."""
+
+    loop: object
+    run: object
+    gain: float
+
+    @property
+    def success(self) -> bool:
+        """The loop's integration completed."""
+        return bool(self.run.success)
+
+
+def linear_stroke_gain(system) -> float:
+    """G = dA/du [rad/V]: the half stroke amplitude per volt of drive amplitude of the
+    linearised thorax (:func:`wingbeat.dynamics.mfi_thorax.linear_thorax`, undamped) at
+    the drive frequency, through the linear map T (x1 + x2)/2."""
+    from wingbeat.dynamics.mfi_thorax import linear_thorax
+
+    x = linear_response(system, linear_thorax(system))
+    t0 = float(system.kinematics.leading.transmission_ratio(0.0))
+    return float(t0 * abs(x[0] + x[1]) / 2 / float(system.drives[0].amplitude))
+
+
+def linear_response(system, linear) -> np.ndarray:
+    """The forced response ``(K − ω² M)⁻¹ F`` of the ``linear`` thorax (a
+    :class:`~wingbeat.dynamics.thorax_linear.LinearThorax` in actuator tip deflections)
+    to the left wing's two drives of ``system`` at their frequency: the complex
+    deflection amplitudes of the leading and lagging actuators [m] (undamped: unbounded
+    at a natural frequency)."""
+    drives = system.drives[:2]
+    w = 2 * np.pi * float(drives[0].frequency)
+    force = np.array([float(system.actuators[k].force_per_volt) * float(d.amplitude)
+                      * np.exp(1j * float(d.phase)) for k, d in enumerate(drives)])  # fmt: skip
+    dyn = np.asarray(linear.stiffness_matrix()) - w**2 * np.asarray(linear.mass_matrix())
+    return np.linalg.solve(dyn.astype(complex), force)
+
+
+def stroke_control_study(table, resolved, progress=None) -> StrokeControl:
+    """The ``[studies.stroke_control]`` table on the design's nonlinear thorax."""
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.control.stroke_loop import (
+        StrokeAmplitudeLoop,
+        simulate_stroke_loop,
+        stroke_loop_gains,
+    )
+
+    (progress or (lambda _m: None))("stroke-by-stroke amplitude control")
+    system = arrays_as_leaves(resolved.system)
+    gain = linear_stroke_gain(system)
+    ctrl = stroke_loop_gains(gain, fraction=table.fraction)
+    loop = StrokeAmplitudeLoop(system, ctrl, table.target_stroke_amplitude,
+                               float(system.drives[0].amplitude), table.voltage_min,
+                               table.voltage_max)  # fmt: skip
+    run = simulate_stroke_loop(loop, table.strokes, settle_tolerance=table.settle_tolerance)
+    return StrokeControl(loop, run, gain)
+
+
+# ----------------------------------------------------------------------------------------
+# the actuators
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class UnimorphResult:
+    """A unimorph actuator of the design at its drive amplitude (SI): tip ``stiffness``
+    [N/m], ``free_deflection`` [m] and ``blocked_force`` [N] (laminate calculator,
+    :meth:`~wingbeat.actuators.piezo.BendingActuator.unimorph`) at ``voltage`` [V]."""
+
+    voltage: float
+    stiffness: float
+    free_deflection: float
+    blocked_force: float
+
+
+def unimorph_result(resolved) -> UnimorphResult | None:
+    """The design's unimorph at its drive amplitude, or None for another actuator."""
+    act = resolved.design.actuator
+    if not hasattr(act, "bender"):
+        return None
+    bender = act.bender()
+    v = float(getattr(resolved.design.drive, "amplitude", 1.0))
+    return UnimorphResult(v, float(bender.stiffness), float(bender.free_deflection(v)),
+                          float(bender.blocked_force(v)))  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------
@@ -466,16 +621,28 @@ class MFIThoraxRun:
     trajectory: tuple | None
     force_sensing: ForceSensingResult | None
     force_control: tuple | None
+    steady_state: ThoraxSteadyState | None = None
+    stroke_control: StrokeControl | None = None
+    actuator: UnimorphResult | None = None
 
     @property
     def success(self) -> bool:
-        """Every solve converged."""
-        return self.force_control is None or bool(self.force_control[1].success)
+        """Every solve converged (force tracking, steady state, stroke control)."""
+        ok = self.force_control is None or bool(self.force_control[1].success)
+        ok = ok and (self.steady_state is None or self.steady_state.success)
+        return ok and (self.stroke_control is None or self.stroke_control.success)
 
     @property
     def message(self) -> str:
-        """The force-tracking integration's message (or "no iterative solve")."""
-        return "no iterative solve" if self.force_control is None else self.force_control[1].message
+        """The solvers' messages ("no iterative solve" if there were none)."""
+        parts = []
+        if self.steady_state is not None:
+            parts.append(f"steady state: {self.steady_state.run.message}")
+        if self.force_control is not None:
+            parts.append(f"force tracking: {self.force_control[1].message}")
+        if self.stroke_control is not None:
+            parts.append(f"stroke control: {self.stroke_control.run.message}")
+        return "; ".join(parts) or "no iterative solve"
 
 
 def thorax_parts(resolved):
@@ -500,7 +667,8 @@ def run_mfi_thorax(resolved, progress=None) -> MFIThoraxRun:
     st = resolved.design.studies
     leading, lagging, differential, stroke = thorax_parts(resolved)
     out = dict.fromkeys(("two_stage", "flexures", "thorax_modes", "wing_differential",
-                         "trajectory", "force_sensing", "force_control"))  # fmt: skip
+                         "trajectory", "force_sensing", "force_control", "steady_state",
+                         "stroke_control"))  # fmt: skip
     if st.two_stage is not None:
         say("two-stage transmission")
         out["two_stage"] = two_stage_study(st.two_stage, leading)
@@ -522,4 +690,8 @@ def run_mfi_thorax(resolved, progress=None) -> MFIThoraxRun:
     if st.force_control is not None:
         say("force control")
         out["force_control"] = force_control_study(st.force_control)
-    return MFIThoraxRun(resolved=resolved, **out)
+    if st.thorax_steady_state is not None:
+        out["steady_state"] = thorax_steady_state(st.thorax_steady_state, resolved, say)
+    if st.stroke_control is not None:
+        out["stroke_control"] = stroke_control_study(st.stroke_control, resolved, say)
+    return MFIThoraxRun(resolved=resolved, actuator=unimorph_result(resolved), **out)

@@ -274,6 +274,18 @@ class WingDifferentialStudy(Strict):
     spar_phase: Quantity("angle") = "12 deg"
     points: int = Field(default=201, ge=11, le=20001)
 
+    def check(self, differential, key: str = "studies.wing_differential") -> None:
+        """DesignError at ``key.spar_phase`` if the wing cannot assemble at the phase."""
+        import numpy as np
+
+        from wingbeat.errors import DesignError
+
+        lim = differential.max_phase
+        if not abs(self.spar_phase) < lim:
+            raise DesignError(f"{key}.spar_phase", f"{np.degrees(self.spar_phase):g} deg",
+                              "the wing cannot assemble at this spar phase",
+                              f"|α2 − α1| < {np.degrees(lim):.4g} deg (asin(h/L))")  # fmt: skip
+
 
 class TrajectoryStudy(Strict):
     """``[studies.trajectory]``: a split-cycle wing trajectory (Fig. 15b) — stroke and
@@ -290,6 +302,30 @@ class TrajectoryStudy(Strict):
     flip_start: float = Field(default=-0.1, gt=-0.5, le=0)
     flip_duration: float = Field(default=0.2, gt=0, lt=0.5)
     points: int = Field(default=401, ge=21, le=20001)
+
+    _NAMES: ClassVar[tuple[str, ...]] = (
+        "frequency", "stroke_amplitude", "rotation_amplitude", "angle_of_attack",
+        "downstroke_fraction", "flip_start", "flip_duration",
+    )  # fmt: skip
+
+    def trajectory(self, key: str = "studies.trajectory"):
+        """The :class:`~wingbeat.control.wing_trajectory.SplitCycleTrajectory` (DesignError
+        at ``key.<field>`` if the flips do not fit the half-strokes)."""
+        from wingbeat.control.wing_trajectory import SplitCycleTrajectory
+        from wingbeat.errors import under
+
+        with under(key):
+            return SplitCycleTrajectory(**{n: getattr(self, n) for n in self._NAMES})
+
+    def actuators(self, differential, leading, lagging, max_deflection=None,
+                  key: str = "studies.trajectory"):  # fmt: skip
+        """The :class:`~wingbeat.control.wing_trajectory.ActuatorTrajectory` through the
+        transmissions (AssemblyError / DesignError at ``key`` if a spar or an actuator
+        cannot reach it; ``max_deflection`` [m] bounds the actuators)."""
+        from wingbeat.control.wing_trajectory import inverse_kinematics
+
+        return inverse_kinematics(self.trajectory(key), differential, leading, lagging,
+                                  n=self.points, max_deflection=max_deflection, key=key)  # fmt: skip
 
 
 class ForceSensingStudy(Strict):
@@ -336,6 +372,31 @@ class ForceControlStudy(Strict):
     derivative_gain: Quantity("time") | None = None
     points: int = Field(default=4001, ge=101, le=200001)
 
+    def loop(self, key: str = "studies.force_control"):
+        """The :class:`~wingbeat.control.force_loop.ForceTrackingLoop`: plant damping
+        ``b_w = 2 ζ √(k_s m_s)``; gains by pole placement at ``bandwidth`` or as given.
+        DesignError at the table's gain key if the closed loop would be unstable."""
+        import math
+
+        from wingbeat.control.force_loop import ForceTrackingLoop, SparForcePlant
+        from wingbeat.control.pd import PDController
+        from wingbeat.control.reference import Sawtooth
+        from wingbeat.errors import DesignError, ParameterError
+
+        m, k = self.plant_mass, self.plant_stiffness
+        plant = SparForcePlant(m, 2.0 * self.plant_damping_ratio * math.sqrt(k * m), k)
+        if self.bandwidth is not None:
+            ctrl = plant.pole_placement_gains(self.bandwidth, self.damping_ratio)
+            where = f"{key}.bandwidth"
+        else:
+            ctrl = PDController(self.proportional_gain, self.derivative_gain)
+            where = f"{key}.proportional_gain"
+        ref = Sawtooth(self.reference_amplitude, self.reference_period, self.rise_fraction)
+        try:
+            return ForceTrackingLoop(plant, ctrl, ref)
+        except ParameterError as err:
+            raise DesignError(where, err.value, err.problem, err.allowed) from None
+
     @model_validator(mode="after")
     def _one_rule(self):
         given = (self.proportional_gain is not None, self.derivative_gain is not None)
@@ -343,6 +404,43 @@ class ForceControlStudy(Strict):
                 or (self.bandwidth is None and all(given))):  # fmt: skip
             raise ValueError("give bandwidth (pole placement) or both proportional_gain and "
                              "derivative_gain")  # fmt: skip
+        return self
+
+
+class ThoraxSteadyStateStudy(Strict):
+    """``[studies.thorax_steady_state]``: the design's own periodic steady state at its
+    drive — the nonlinear thorax (exact two-stage transmissions and differential, the
+    wings' quasi-steady aerodynamics) — beside what its linearisation about rest (the
+    2-DOF model of eqs. 4–7 built from the same components, undamped) predicts at the same
+    drive, and the linear maps' wing angles on the same orbit. ``linear`` can be turned
+    off."""
+
+    linear: bool = True
+
+
+class StrokeControlStudy(Strict):
+    """``[studies.stroke_control]``: the stroke-by-stroke amplitude loop
+    (:mod:`wingbeat.control.stroke_loop`) on the design's nonlinear thorax, from rest at
+    the drive's amplitude: each stroke the drive amplitude changes by a PD (velocity form)
+    of the error between ``target_stroke_amplitude`` (±) and the measured half stroke of
+    the left wing, within [``voltage_min``, ``voltage_max``], for ``strokes`` periods.
+    Gain rule: K_p = ``fraction`` / G with G the linearised thorax's stroke amplitude per
+    volt at the drive frequency; the stroke counts as settled once the error stays within
+    ``settle_tolerance`` of the target."""
+
+    target_stroke_amplitude: Quantity("angle", gt=0) = "25 deg"
+    strokes: int = Field(default=60, ge=1, le=10000)
+    fraction: float = Field(default=0.3, gt=0, lt=2)
+    voltage_min: Quantity("voltage") = "0 V"
+    voltage_max: Quantity("voltage", gt=0) = "150 V"
+    settle_tolerance: PositiveFloat = 0.02
+
+    @model_validator(mode="after")
+    def _limits(self):
+        if not self.voltage_min < self.voltage_max:
+            raise ValueError("voltage_min must be below voltage_max")
+        if not self.target_stroke_amplitude < 1.5707963267948966:
+            raise ValueError("target_stroke_amplitude is the half stroke (±): below 90 deg")
         return self
 
 
@@ -368,13 +466,15 @@ class Studies(Strict):
     trajectory: TrajectoryStudy | None = None
     force_sensing: ForceSensingStudy | None = None
     force_control: ForceControlStudy | None = None
+    thorax_steady_state: ThoraxSteadyStateStudy | None = None
+    stroke_control: StrokeControlStudy | None = None
 
     TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments")
     """The studies of a prescribed-stroke vehicle on a TEC linkage."""
 
     MFI: ClassVar[tuple[str, ...]] = (
         "two_stage", "flexures", "thorax_modes", "wing_differential", "trajectory",
-        "force_sensing", "force_control",
+        "force_sensing", "force_control", "thorax_steady_state", "stroke_control",
     )  # fmt: skip
     """The studies of the MFI thorax (an ``mfi-thorax`` transmission)."""
 
