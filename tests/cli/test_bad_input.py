@@ -354,7 +354,7 @@ BAD_HYBRID = {
         .replace('type = "passive-rotation"', 'type = "stroke-plane"')
         .replace("rotational_damping = 5.0\n", "", 1),
         r"^wingbeat: error: studies\.passive_comparison\.aerodynamics\.type: prescribes the "
-        r"angle of attack; passively rotating wings",
+        r"angle of attack; passively rotating or driven wings",
     ),
     "hy_per_paper_kind": (
         _edit_hy("name", '"hybrid-actuator"\nkind = "hybrid-actuator"'),

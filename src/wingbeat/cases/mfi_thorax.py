@@ -73,10 +73,10 @@ def comparison(run) -> list[Row]:
                         *within(v, PAPER["transmission_ratio_rad_per_m_prototype"], rel=0.1),
                         "the same four-bar; the published ratio belongs to the MFI group's "
                         "prototype, not to this paper"))  # fmt: skip
-        lo, hi = t["cable_spar_angle_deg_at_stroke"]
+        lo, hi = sorted(t["cable_spar_angle_deg_at_stroke"])
         rows.append(Row("cable-driven four-bar, ±0.25 mm (Fig. 2a)",
                         f"±{PAPER['cable_spar_angle_deg']:g} (achieved ≈ 60)",
-                        f"{lo:.1f} to {hi:.1f}", "deg", NOT_COMPARABLE,
+                        f"{lo:+.1f} to {hi:+.1f}", "deg", NOT_COMPARABLE,
                         note=f"Fig. 2's dimensions are not printed: the cable lever arm "
                         f"{t['cable_radius_mm']:.2f} mm is solved from ±0.25 mm → ±70°, so this "
                         "is not a prediction"))  # fmt: skip
