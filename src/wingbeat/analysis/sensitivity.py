@@ -1,0 +1,539 @@
+"""Exact design sensitivities of a forced periodic steady state (implicit function theorem).
+
+A system ``build(p)`` (parameters p in SI) driven with period ``T(p) = build(p).period``
+[s] has the periodic steady state whose state at t = 0 is the root y*(p) of the
+shooting residual
+
+    F(y, p) = Φ_{T(p)}(y; p) − y,
+
+Φ_T the flow over one drive period. Differentiating F(y*(p), p) = 0 gives
+
+    dy*/dp = −(∂F/∂y)⁻¹ ∂F/∂p,      ∂F/∂y = M − I
+
+with M the monodromy matrix (its eigenvalues are the Floquet multipliers). This module
+makes that the derivative of the fixed point: :func:`steady_state_fixed_point` is a
+``jax.custom_jvp`` function whose rule is the formula above, so ``jax.jacfwd``,
+``jax.jvp`` and ``jax.grad`` of anything computed from y*(p) never differentiate the
+Newton iterations (and do not need the solve to have converged in a particular way).
+
+- :func:`steady_state_fixed_point` — traceable, differentiable y*(p) (with M and a flag).
+- :func:`orbit_samples` — the sampled period from a start state, differentiable in
+  forward mode (or in reverse mode with ``reverse=True``).
+- :func:`metric_sensitivities` — value, Jacobian and log-sensitivities of a cycle metric
+  ``metric(system, ts, ys)`` on the steady orbit, as a frozen :class:`MetricSensitivities`.
+
+The flow is integrated in scaled time s = t / T ∈ [0, 1] (the vector field times T), so
+a period that depends on p (a drive frequency) is an ordinary parameter of the
+integration. Flow Jacobians come from forward mode through diffrax with
+``diffrax.ForwardMode()``: the Jacobians wanted are tall (few inputs: state components
+and parameters) and forward mode differentiates the adaptive solve without storing or
+replaying its steps, whereas diffrax's default ``RecursiveCheckpointAdjoint`` supports
+reverse mode only. Reverse mode (``jax.grad``) still works through the fixed point: the
+rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
+linear in dp and transposes as a matrix product.
+
+Cost per evaluation: the Newton solve (chord steps, one period each, plus one
+Jacobian), the monodromy (m tangents through one period), ∂F/∂p (one tangent per
+parameter through one period), and one LU factorisation of M − I with one triangular
+solve per parameter direction.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import xarray as xr
+from jax.flatten_util import ravel_pytree
+
+from wingbeat.analysis.periodic import (
+    _root,
+    _solve,
+    _TimeScaled,
+    periodic_steady_state,
+)
+from wingbeat.analysis.results import CONVERGED, Status
+
+__all__ = [
+    "FixedPoint",
+    "FixedPointOptions",
+    "MetricSensitivities",
+    "metric_sensitivities",
+    "orbit_samples",
+    "steady_state_fixed_point",
+]
+
+
+class FixedPoint(NamedTuple):
+    """Traceable result of :func:`steady_state_fixed_point` (a pytree of arrays).
+
+    Attributes
+    ----------
+    state : (m,) y*(p), the steady state at t = 0 of the drive period [SI];
+        differentiable in p (implicit function theorem).
+    monodromy : (m, m) M = ∂Φ_T/∂y at y* [-] (no derivative).
+    ok : bool — Newton converged, the state is finite and M − I is regular (no Floquet
+        multiplier within ``singular_tolerance`` of 1). Where False, the derivatives of
+        ``state`` are NaN.
+    residual : max |Φ_T(y*) − y*| / scale [-].
+    iterations : Newton (chord) steps taken.
+    distance_to_one : min |μ − 1| over the Floquet multipliers μ [-].
+    """
+
+    state: jnp.ndarray
+    monodromy: jnp.ndarray
+    ok: jnp.ndarray
+    residual: jnp.ndarray
+    iterations: jnp.ndarray
+    distance_to_one: jnp.ndarray
+
+
+@dataclass(frozen=True)
+class FixedPointOptions:
+    """Solver settings of :func:`steady_state_fixed_point` and :func:`metric_sensitivities`
+    (hashable: equal options share one compilation).
+
+    Attributes
+    ----------
+    rtol, atol : integration tolerances (Tsit5, PID step-size controller) [-, SI]
+    max_steps : integrator step limit per period
+    newton_steps : chord-Newton step limit
+    newton_tolerance : Newton stops when the scaled step is below this [-]
+    singular_tolerance : the fixed point is not ``ok`` when a Floquet multiplier lies
+        within this of 1 [-] (M − I singular: the steady state is not isolated and has no
+        derivative)
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-13
+    max_steps: int = 50_000
+    newton_steps: int = 20
+    newton_tolerance: float = 1e-10
+    singular_tolerance: float = 1e-6
+
+
+def _scaled(system):
+    """The system in scaled time s = t/T ∈ [0, 1] (its period T becomes a parameter)."""
+    return _TimeScaled(system, jnp.asarray(system.period, dtype=float))
+
+
+def _period_map(build, settings, y, p):
+    """Φ_T(y; p) over one drive period, and the integration's success flag."""
+    sol = _solve(
+        _scaled(build(p)), y, 0.0, 1.0, diffrax.SaveAt(t1=True), settings.rtol,
+        settings.atol, settings.max_steps, diffrax.ForwardMode(),
+    )  # fmt: skip
+    return sol.ys[-1], sol.result == diffrax.RESULTS.successful
+
+
+def _residual(build, settings, y, p):
+    return _period_map(build, settings, y, p)[0] - y
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1))
+def _fixed_point(build, settings, p, y_start, scale):
+    """(y*, M, info) with info = [ok, residual, iterations, min |μ − 1|] as floats."""
+
+    def residual(z, _):
+        return _residual(build, settings, z * scale, p) / scale
+
+    z, root_ok, res, iters = _root(
+        residual, y_start / scale, settings.newton_tolerance / 100, settings.newton_steps,
+        final_residual=True, chord=True,
+    )  # fmt: skip
+    y = z * scale
+    monodromy, flow_ok = jax.jacfwd(lambda y0: _period_map(build, settings, y0, p), has_aux=True)(y)
+    dist = jnp.min(jnp.abs(jnp.linalg.eigvals(monodromy) - 1.0))
+    ok = (
+        root_ok
+        & flow_ok
+        & jnp.all(jnp.isfinite(y))
+        & jnp.all(jnp.isfinite(monodromy))
+        & (dist > settings.singular_tolerance)
+    )
+    info = jnp.stack([ok.astype(float), res, jnp.asarray(iters, dtype=float), dist])
+    return y, monodromy, info
+
+
+@_fixed_point.defjvp
+def _fixed_point_jvp(build, settings, primals, tangents):
+    p, y_start, scale = primals
+    dp = tangents[0]  # y* depends on neither the start nor Newton's scale
+    y, monodromy, info = _fixed_point(build, settings, p, y_start, scale)
+    dy_dp = _state_jacobian(build, settings, y, monodromy, info, p)
+    return (y, monodromy, info), (dy_dp @ dp, jnp.zeros_like(monodromy), jnp.zeros_like(info))
+
+
+def _state_jacobian(build, settings, y, monodromy, info, p):
+    """dy*/dp = −(M − I)⁻¹ ∂F/∂p (m, n_p); NaN where the fixed point is not ``ok``."""
+    f_p = jax.jacfwd(lambda q: _residual(build, settings, y, q))(p)
+    eye = jnp.eye(y.shape[0])
+    dy_dp = -jnp.linalg.solve(monodromy - eye, f_p)
+    return jnp.where(info[0] > 0.5, dy_dp, jnp.nan)
+
+
+def _default_scale(y):
+    mag = jnp.abs(y)
+    return jnp.maximum(mag, 1e-3 * jnp.max(mag) + 1e-30)
+
+
+def steady_state_fixed_point(
+    build: Callable,
+    params,
+    y_start,
+    scale=None,
+    options: FixedPointOptions = FixedPointOptions(),  # noqa: B008 (frozen, hashable)
+) -> FixedPoint:
+    """The periodic steady state y*(p) at t = 0, differentiable by the implicit function theorem.
+
+    Solves ``Φ_{T(p)}(y; p) = y`` by chord-Newton from ``y_start`` (no transient: start
+    near the orbit, e.g. from :func:`~wingbeat.analysis.periodic.periodic_steady_state`
+    or :func:`~wingbeat.analysis.periodic.transient_state`). Traceable and jittable;
+    ``jax.jvp``/``jax.jacfwd``/``jax.grad`` with respect to ``params`` use the rule
+    ``dy* = −(M − I)⁻¹ (∂F/∂p · dp)``, never the Newton iterations.
+
+    Parameters
+    ----------
+    build : callable params -> system
+        Traceable (e.g. ``eqx.tree_at`` on a base system). The system has
+        ``vector_field(t, y, args)`` and ``period`` [s] (which may depend on params).
+        Pass the same function object each time to reuse compilations.
+    params : pytree of float arrays
+        Design parameters [SI].
+    y_start : array (m,)
+        Newton's start [SI]; no derivative flows through it.
+    scale : array (m,), optional
+        Typical magnitude per state component [SI] (Newton works on y / scale);
+        default ``|y_start|`` floored at 1e-3 of its largest component.
+    options : FixedPointOptions
+        Integration tolerances, Newton's limits, the singularity threshold.
+
+    Returns
+    -------
+    FixedPoint
+        ``state`` y* [SI] (derivatives NaN where ``ok`` is False), ``monodromy``,
+        ``ok``, ``residual``, ``iterations``, ``distance_to_one``.
+    """
+    flat = jnp.asarray(ravel_pytree(params)[0], dtype=float)
+    y_start = jax.lax.stop_gradient(jnp.asarray(y_start, dtype=float))
+    scale = _default_scale(y_start) if scale is None else jnp.asarray(scale, dtype=float)
+    scale = jax.lax.stop_gradient(scale)
+    y, monodromy, info = _fixed_point(_Build(build, params), options, flat, y_start, scale)
+    return FixedPoint(y, monodromy, info[0] > 0.5, info[1], info[2], info[3])
+
+
+class _Build:
+    """``build`` on the flattened parameters; hashable by the user's function and the
+    parameters' structure, so equal calls share one compilation."""
+
+    def __init__(self, build, params):
+        flat, self.unravel = ravel_pytree(params)
+        self.build = build
+        leaves, treedef = jax.tree_util.tree_flatten(params)
+        self._key = (build, treedef, tuple(jnp.shape(x) for x in leaves), flat.size)
+
+    def __call__(self, p):
+        return self.build(self.unravel(p))
+
+    def __hash__(self):
+        return hash(self._key)
+
+    def __eq__(self, other):
+        return isinstance(other, _Build) and other._key == self._key
+
+
+def orbit_samples(
+    system,
+    y0,
+    n_samples: int = 201,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    max_steps: int = 50_000,
+    reverse: bool = False,
+):
+    """One drive period from ``y0`` at t = 0, sampled at ``n_samples`` even times.
+
+    Differentiable in the system's arrays and ``y0``: forward mode (``reverse=False``,
+    diffrax ``ForwardMode``) or reverse mode (``reverse=True``,
+    ``RecursiveCheckpointAdjoint``, for ``jax.grad``). Integrated in scaled time, so the
+    samples move with a period that depends on the parameters. Traceable.
+
+    Returns
+    -------
+    ts : (n_samples,) from 0 to ``system.period`` [s]; ys : (n_samples, m) [SI];
+    ok : bool array (integration succeeded, all finite)
+    """
+    scaled = _scaled(system)
+    s = jnp.linspace(0.0, 1.0, int(n_samples))
+    adjoint = diffrax.RecursiveCheckpointAdjoint() if reverse else diffrax.ForwardMode()
+    sol = _solve(scaled, jnp.asarray(y0, dtype=float), 0.0, 1.0, diffrax.SaveAt(ts=s), rtol,
+                 atol, max_steps, adjoint)  # fmt: skip
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+    return s * scaled.period, sol.ys, ok
+
+
+@dataclass(frozen=True)
+class MetricSensitivities(Status):
+    """Sensitivities of cycle metrics of a periodic steady state (:func:`metric_sensitivities`).
+
+    Attributes
+    ----------
+    names, units : parameter names and their SI units (``units`` "" where not given)
+    params : (n_p,) parameter values [SI]
+    metric_names, metric_units : names and SI units of the metric components
+    value : (n_k,) metric values [metric units]
+    jacobian : (n_k, n_p) total derivative dmetric/dparams [metric unit / parameter unit]
+        (through y*(p) by the implicit function theorem plus the explicit dependence)
+    log_sensitivity : (n_k, n_p) ∂ log metric / ∂ log p = (p / metric) · jacobian [-];
+        NaN where a metric value is 0
+    state : (m,) y* at t = 0 [SI]; state_jacobian : (m, n_p) dy*/dp
+    period : drive period [s]; floquet_multipliers : (m,) complex, by modulus
+    residual : scaled shooting residual at y* [-]; iterations : chord steps
+    success, message : failures (no steady state, M − I singular) give success False,
+        NaN values and the reason in ``message``
+    """
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    params: np.ndarray
+    metric_names: tuple[str, ...]
+    metric_units: tuple[str, ...]
+    value: np.ndarray
+    jacobian: np.ndarray
+    log_sensitivity: np.ndarray
+    state: np.ndarray
+    state_jacobian: np.ndarray
+    period: float
+    floquet_multipliers: np.ndarray
+    residual: float
+    iterations: int
+    success: bool
+    message: str
+
+    def to_xarray(self) -> xr.Dataset:
+        """Dataset over ``metric`` × ``parameter`` (and ``state``), units as attributes."""
+        coords = {
+            "metric": list(self.metric_names),
+            "parameter": list(self.names),
+            "state": np.arange(len(self.state)),
+            "parameter_unit": ("parameter", list(self.units)),
+            "metric_unit": ("metric", list(self.metric_units)),
+        }
+        data = {
+            "params": xr.Variable(
+                ("parameter",), self.params,
+                {"long_name": "parameter value", "units": "SI (see parameter_unit)"},
+            ),
+            "value": xr.Variable(
+                ("metric",), self.value,
+                {"long_name": "metric value", "units": "SI (see metric_unit)"},
+            ),
+            "jacobian": xr.Variable(
+                ("metric", "parameter"), self.jacobian,
+                {"long_name": "d metric / d parameter", "units": "metric_unit / parameter_unit"},
+            ),
+            "log_sensitivity": xr.Variable(
+                ("metric", "parameter"), self.log_sensitivity,
+                {"long_name": "d log metric / d log parameter", "units": "1"},
+            ),
+            "steady_state": xr.Variable(
+                ("state",), self.state, {"long_name": "steady state at t = 0", "units": "SI"}
+            ),
+            "state_jacobian": xr.Variable(
+                ("state", "parameter"), self.state_jacobian,
+                {"long_name": "d steady state / d parameter", "units": "SI / parameter_unit"},
+            ),
+        }  # fmt: skip
+        attrs = {
+            **self.status_attrs(),
+            "period_s": self.period,
+            "residual": self.residual,
+            "iterations": self.iterations,
+            "max_floquet_multiplier": float(np.max(np.abs(self.floquet_multipliers)))
+            if self.success
+            else float("nan"),
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+@eqx.filter_jit
+def _metric_core(build, metric, settings, flat, y_start, scale, n_samples):
+    def total(p):
+        fp = _fixed_point(build, settings, p, y_start, scale)
+        system = build(p)
+        ts, ys, ok = orbit_samples(system, fp[0], n_samples, settings.rtol, settings.atol,
+                                   settings.max_steps)  # fmt: skip
+        value = jnp.atleast_1d(jnp.asarray(metric(system, ts, ys), dtype=float))
+        return (value, fp[0]), (value, fp, ok)
+
+    (jac, dy_dp), (value, fp, samp_ok) = jax.jacfwd(total, has_aux=True)(flat)
+    return value, jac, dy_dp, fp, samp_ok
+
+
+def _names(params, names, n):
+    if names is not None:
+        names = tuple(str(s) for s in names)
+    elif isinstance(params, dict) and all(np.size(v) == 1 for v in params.values()):
+        names = tuple(str(s) for s in sorted(params))  # jax flattens a dict by sorted key
+    else:
+        names = tuple(f"p{i}" for i in range(n))
+    if len(names) != n:
+        raise ValueError(f"names: {len(names)} given for {n} parameters")
+    return names
+
+
+def _units(units, names, what):
+    if units is None:
+        return ("",) * len(names)
+    if isinstance(units, dict):
+        return tuple(str(units.get(n, "")) for n in names)
+    units = tuple(str(u) for u in units)
+    if len(units) != len(names):
+        raise ValueError(f"{what}: {len(units)} given for {len(names)} entries")
+    return units
+
+
+def metric_sensitivities(
+    build: Callable,
+    params,
+    metric: Callable,
+    y_guess,
+    *,
+    names: Sequence[str] | None = None,
+    units=None,
+    metric_names: Sequence[str] | None = None,
+    metric_units=None,
+    transient_periods: int = 20,
+    n_samples: int = 201,
+    options: FixedPointOptions = FixedPointOptions(),  # noqa: B008 (frozen, hashable)
+) -> MetricSensitivities:
+    """Value and exact derivatives of a cycle metric of the periodic steady state.
+
+    The steady orbit of ``build(params)`` is found by
+    :func:`~wingbeat.analysis.periodic.periodic_steady_state` (transient from ``y_guess``,
+    then shooting), refined by :func:`steady_state_fixed_point` on the scaled-time flow,
+    and sampled over one period from y*(p) (:func:`orbit_samples`). The metric's
+    Jacobian is ``jax.jacfwd`` of ``metric(build(p), ts(p), ys(y*(p), p))``: the
+    dependence through y*(p) uses the implicit-function rule, the explicit one (the
+    system's parameters, the sample times through the period) ordinary forward mode.
+
+    Parameters
+    ----------
+    build : callable params -> system
+        Traceable; ``system.period`` [s] may depend on params.
+    params : dict of name -> float, or 1-D array
+        Parameter values [SI]; ``build`` receives the same structure (as arrays).
+    metric : callable (system, ts, ys) -> scalar or 1-D array
+        Jittable metric of one sampled period: ``ts`` (n,) [s] from 0 to T, ``ys``
+        (n, m) [SI] (the last sample is the period's end, equal to the first).
+    y_guess : array (m,)
+        Start of the transient [SI].
+    names : parameter names (default: a dict's keys in sorted order, the order in which
+        jax flattens it and the order of the result's axes; else p0, p1, …)
+    units, metric_units : SI unit strings (sequence, or dict by name), for the result
+    metric_names : names of the metric components (default m0, m1, …)
+    transient_periods, n_samples : as in ``periodic_steady_state`` (``n_samples``
+        samples of the steady period go to ``metric``)
+    options : FixedPointOptions
+        As in :func:`steady_state_fixed_point` (also used for the transient and the
+        first shooting solve)
+
+    Returns
+    -------
+    MetricSensitivities
+        ``success`` False (NaN values, reason in ``message``) if the steady state was
+        not found, M − I is singular (a Floquet multiplier at 1) or the result is not
+        finite.
+    """
+    flat, unravel = ravel_pytree(params)
+    flat = np.asarray(flat, dtype=float)
+    pnames = _names(params, names, flat.size)
+    punits = _units(units, pnames, "units")
+    y_guess = jnp.asarray(y_guess, dtype=float)
+    m = y_guess.shape[-1]
+    system0 = build(unravel(jnp.asarray(flat)))
+    period = float(system0.period)
+
+    def failed(message, n_k=None, mult=None, res=np.nan, iters=0):
+        n_k = len(metric_names) if metric_names is not None else (n_k or 1)
+        mnames = _metric_names(metric_names, n_k)
+        return MetricSensitivities(
+            names=pnames, units=punits, params=flat, metric_names=mnames,
+            metric_units=_units(metric_units, mnames, "metric_units"),
+            value=np.full(n_k, np.nan), jacobian=np.full((n_k, flat.size), np.nan),
+            log_sensitivity=np.full((n_k, flat.size), np.nan), state=np.full(m, np.nan),
+            state_jacobian=np.full((m, flat.size), np.nan), period=period,
+            floquet_multipliers=np.full(m, np.nan, complex) if mult is None else mult,
+            residual=float(res), iterations=int(iters), success=False, message=message,
+        )  # fmt: skip
+
+    pre = periodic_steady_state(
+        system0, y_guess, transient_periods=transient_periods, n_samples=2,
+        rtol=options.rtol, atol=options.atol, max_steps=options.max_steps,
+        newton_steps=options.newton_steps,
+    )  # fmt: skip
+    if not pre.success:
+        mults = np.asarray(pre.floquet_multipliers)
+        if np.all(np.isfinite(mults)) and np.min(np.abs(mults - 1.0)) <= options.singular_tolerance:
+            # every start near a continuum of periodic orbits: Newton's Jacobian M − I
+            # is singular, which is why the shooting failed
+            return failed(f"no steady state: {_singular(mults)}", mult=mults)
+        return failed(f"no steady state: {pre.message}")
+    y_start = jnp.asarray(pre.state[0])
+    scale = _default_scale(jnp.maximum(jnp.abs(y_start), jnp.abs(jnp.asarray(pre.state[-1]))))
+    value, jac, dy_dp, fp, samp_ok = _metric_core(
+        _Build(build, params), metric, options, jnp.asarray(flat), y_start, scale,
+        int(n_samples),
+    )  # fmt: skip
+    y_star, monodromy, info = fp
+    mults = np.asarray(jnp.linalg.eigvals(monodromy))
+    mults = mults[np.argsort(-np.abs(mults))]
+    value, jac = np.asarray(value), np.asarray(jac)
+    ok, res, iters, dist = (float(v) for v in np.asarray(info))
+    if not ok:
+        if not np.all(np.isfinite(mults)) or dist > options.singular_tolerance:
+            msg = f"shooting did not converge on the scaled-time flow (residual {res:.2e})"
+        else:
+            msg = _singular(mults)
+        return failed(msg, value.size, mults, res, iters)
+    if not bool(samp_ok):
+        return failed("sampling the steady period failed (step limit or non-finite state)",
+                      value.size, mults, res, iters)  # fmt: skip
+    if not (np.all(np.isfinite(value)) and np.all(np.isfinite(jac))):
+        return failed("the metric or its derivative is not finite at the steady state",
+                      value.size, mults, res, iters)  # fmt: skip
+    mnames = _metric_names(metric_names, value.size)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_s = np.where(value[:, None] != 0, jac * flat[None, :] / value[:, None], np.nan)
+    return MetricSensitivities(
+        names=pnames, units=punits, params=flat, metric_names=mnames,
+        metric_units=_units(metric_units, mnames, "metric_units"), value=value, jacobian=jac,
+        log_sensitivity=log_s, state=np.asarray(y_star), state_jacobian=np.asarray(dy_dp),
+        period=period, floquet_multipliers=mults, residual=res, iterations=int(iters),
+        success=True, message=CONVERGED,
+    )  # fmt: skip
+
+
+def _metric_names(metric_names, n_k):
+    if metric_names is None:
+        return tuple(f"m{i}" for i in range(n_k))
+    names = tuple(str(s) for s in metric_names)
+    if len(names) != n_k:
+        raise ValueError(f"metric_names: {len(names)} given for a metric of {n_k} components")
+    return names
+
+
+def _singular(mults):
+    dist = np.abs(mults - 1.0)
+    near = mults[np.argmin(dist)]
+    return (
+        f"M − I is singular: Floquet multiplier {near:.8g} within {np.min(dist):.1e} of 1 "
+        "(the steady state is not isolated; it has no derivative in the parameters)"
+    )
