@@ -105,7 +105,9 @@ class FixedPointOptions:
     rtol, atol : integration tolerances (Tsit5, PID step-size controller) [-, SI]
     max_steps : integrator step limit per period
     newton_steps : chord-Newton step limit
-    newton_tolerance : Newton stops when the scaled step is below this [-]
+    newton_tolerance : Newton stops when the scaled step is below this [-]; default
+        ``100 rtol`` (as :func:`~wingbeat.analysis.periodic.periodic_steady_state`):
+        tighter than the integration's accuracy, the step never gets there
     singular_tolerance : the fixed point is not ``ok`` when a Floquet multiplier lies
         within this of 1 [-] (M − I singular: the steady state is not isolated and has no
         derivative)
@@ -115,7 +117,7 @@ class FixedPointOptions:
     atol: float = 1e-13
     max_steps: int = 50_000
     newton_steps: int = 20
-    newton_tolerance: float = 1e-10
+    newton_tolerance: float | None = None
     singular_tolerance: float = 1e-6
 
 
@@ -144,8 +146,9 @@ def _fixed_point(build, settings, p, y_start, scale):
     def residual(z, _):
         return _residual(build, settings, z * scale, p) / scale
 
+    tol = 100 * settings.rtol if settings.newton_tolerance is None else settings.newton_tolerance
     z, root_ok, res, iters = _root(
-        residual, y_start / scale, settings.newton_tolerance / 100, settings.newton_steps,
+        residual, y_start / scale, tol / 100, settings.newton_steps,
         final_residual=True, chord=True,
     )  # fmt: skip
     y = z * scale
@@ -475,7 +478,7 @@ def metric_sensitivities(
         )  # fmt: skip
 
     pre = periodic_steady_state(
-        system0, y_guess, transient_periods=transient_periods, n_samples=2,
+        system0, y_guess, transient_periods=transient_periods, n_samples=33,
         rtol=options.rtol, atol=options.atol, max_steps=options.max_steps,
         newton_steps=options.newton_steps,
     )  # fmt: skip
@@ -487,7 +490,8 @@ def metric_sensitivities(
             return failed(f"no steady state: {_singular(mults)}", mult=mults)
         return failed(f"no steady state: {pre.message}")
     y_start = jnp.asarray(pre.state[0])
-    scale = _default_scale(jnp.maximum(jnp.abs(y_start), jnp.abs(jnp.asarray(pre.state[-1]))))
+    # Newton's scale: each component's magnitude over the orbit (floored), not at t = 0
+    scale = _default_scale(jnp.max(jnp.abs(jnp.asarray(pre.state)), axis=0))
     value, jac, dy_dp, fp, samp_ok = _metric_core(
         _Build(build, params), metric, options, jnp.asarray(flat), y_start, scale,
         int(n_samples),
