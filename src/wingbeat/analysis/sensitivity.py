@@ -32,6 +32,17 @@ reverse mode only. Reverse mode (``jax.grad``) still works through the fixed poi
 rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
 linear in dp and transposes as a matrix product.
 
+The NaN of the earlier nested-forward-mode calibration (``studies/calibration.py``) was
+not reproduced; forward mode through ``periodic_samples`` (optimistix's own implicit
+adjoint) is finite on the forced oscillator. Likely sources, avoided here: an inner
+shooting that had not converged (optimistix's implicit JVP still solves its linear
+system there, and lineax raises on a non-finite solution), a Newton tolerance below the
+integration's accuracy, and unscaled states (docs/models.md section 31).
+
+Metrics built from sampled extremes (``max``/``min`` over the samples) have a kink where
+the extreme moves from one sample to the next; there the derivative is that of the
+current extreme's sample only. Prefer smooth metrics (harmonic amplitudes, cycle means).
+
 Cost per evaluation: the Newton solve (chord steps, one period each, plus one
 Jacobian), the monodromy (m tangents through one period), ∂F/∂p (one tangent per
 parameter through one period), and one LU factorisation of M − I with one triangular
