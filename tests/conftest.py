@@ -9,6 +9,16 @@ from unittest import mock
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Each pytest process compiles into a persistent cache of its own (the CLI turns the cache
+# on when a test runs a case): a test never reads executables another process wrote. The
+# user's ~/.cache/wingbeat/jax, written by any number of runs (some at the same time),
+# segfaulted a CI run while a test read an entry from it (jax compilation_cache
+# get_executable_and_time, in tests/unit/test_two_stage.py). Set WINGBEAT_CACHE_DIR to
+# choose the folder ("" turns the cache off).
+if "WINGBEAT_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["WINGBEAT_CACHE_DIR"] = tempfile.mkdtemp(prefix="wingbeat-test-jax-cache-")
 
 HYBRID_GRID = ("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
 """The grid of the hybrid-actuator sweep that several test modules compare with."""
