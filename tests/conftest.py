@@ -9,16 +9,14 @@ from unittest import mock
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-# Each pytest process compiles into a persistent cache of its own (the CLI turns the cache
-# on when a test runs a case): a test never reads executables another process wrote. The
-# user's ~/.cache/wingbeat/jax, written by any number of runs (some at the same time),
-# segfaulted a CI run while a test read an entry from it (jax compilation_cache
-# get_executable_and_time, in tests/unit/test_two_stage.py). Set WINGBEAT_CACHE_DIR to
-# choose the folder ("" turns the cache off).
-if "WINGBEAT_CACHE_DIR" not in os.environ:
-    import tempfile
-
-    os.environ["WINGBEAT_CACHE_DIR"] = tempfile.mkdtemp(prefix="wingbeat-test-jax-cache-")
+# The tests run with JAX's persistent compilation cache off (WINGBEAT_CACHE_DIR = ""; the
+# CLI turns it on otherwise when a test runs a case). With it on, two CI runs of the suite
+# segfaulted inside the cache itself: once reading an entry of the shared
+# ~/.cache/wingbeat/jax (compilation_cache.get_executable_and_time, in test_two_stage) and
+# once writing one to a fresh per-process folder (put_executable_and_time, compiling the
+# sweep metrics in test_sweep). Each model structure still compiles once per process
+# (the session fixtures); set WINGBEAT_CACHE_DIR to a folder to test with the cache on.
+os.environ.setdefault("WINGBEAT_CACHE_DIR", "")
 
 HYBRID_GRID = ("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
 """The grid of the hybrid-actuator sweep that several test modules compare with."""
