@@ -10,13 +10,44 @@ import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 # The tests run with JAX's persistent compilation cache off (WINGBEAT_CACHE_DIR = ""; the
-# CLI turns it on otherwise when a test runs a case). With it on, two CI runs of the suite
-# segfaulted inside the cache itself: once reading an entry of the shared
-# ~/.cache/wingbeat/jax (compilation_cache.get_executable_and_time, in test_two_stage) and
-# once writing one to a fresh per-process folder (put_executable_and_time, compiling the
-# sweep metrics in test_sweep). Each model structure still compiles once per process
-# (the session fixtures); set WINGBEAT_CACHE_DIR to a folder to test with the cache on.
+# CLI turns it on otherwise when a test runs a case), so that every CI run compiles what it
+# tests. Two CI runs with it on segfaulted inside the cache (a read, then a write) and one
+# with it off in XLA's compiler: all three at the same depth into the suite, where the
+# process had run out of memory mappings (see MAX_MAPPINGS below), not a fault of the cache.
+# Set WINGBEAT_CACHE_DIR to a folder to test with the cache on.
 os.environ.setdefault("WINGBEAT_CACHE_DIR", "")
+
+MAX_MAPPINGS = 40_000
+"""Memory mappings this process may hold before the compiled programs are released.
+
+Every program XLA compiles for the CPU keeps about 3.3 memory mappings of its own until
+its cache entry is dropped, and Linux refuses a process more than ``vm.max_map_count``
+(65,530 here). The unit suite in one process held 17,700 mappings six minutes in, and
+growing; past the limit the next mapping fails inside XLA and the process segfaults
+(three CI runs did, 96 % of the way through, in compilation, a cache read and a write). After each test module
+the count is read from /proc/self/maps and, above this many, ``jax.clear_caches()``
+releases every compiled program (the next call of a kept function compiles again)."""
+
+
+def _mappings() -> int:
+    try:
+        with open("/proc/self/maps", "rb") as f:
+            return sum(1 for _ in f)
+    except OSError:  # not Linux: no such limit to watch
+        return 0
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _release_compiled_programs():
+    """After each module: release JAX's compiled programs when this process holds more
+    than :data:`MAX_MAPPINGS` memory mappings (see there)."""
+    yield
+    if "jax" in sys.modules and _mappings() > MAX_MAPPINGS:
+        import gc
+
+        sys.modules["jax"].clear_caches()
+        gc.collect()
+
 
 HYBRID_GRID = ("drive.frequency=25 Hz:35 Hz:2", "transmission.delta2=-75 um:75 um:2")
 """The grid of the hybrid-actuator sweep that several test modules compare with."""
