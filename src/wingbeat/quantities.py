@@ -373,6 +373,7 @@ def lookup(key: str) -> tuple[Quantity, str] | None:
 # ----------------------------------------------------------------------------------------
 _PLOTTED: list[Quantity] = [
     _q("cycle_phase", "time in wingbeat periods, t/T", "1", "1"),
+    _q("log_sensitivity", "normalised sensitivity ∂ log M / ∂ log p", "1", "1", signed=True),
     _q("roll_torque", "roll torque on the airframe", "N m", "mN·mm", 1e6, True),
     _q("vertical_force", "vertical force, both wings", "N", "gf", GF, True),
     _q("pitch_change", "wing pitch change from the no-free-play cycle", "rad", "deg", DEG, True),

@@ -202,7 +202,8 @@ def _allowed(dimension: str) -> str:
 
 
 def split_quantity(text: object, key: str) -> tuple[float, str]:
-    """``"20 Hz"`` -> ``(20.0, "Hz")``; a bare number -> ``(x, "")`` (for sweep ranges).
+    """``"20 Hz"`` -> ``(20.0, "Hz")``, ``"30 deg"`` -> ``(30.0, "deg")``; a bare number
+    -> ``(x, "")`` (for sweep ranges).
 
     Raises DesignError naming ``key`` if the text is not a finite quantity.
     """
@@ -215,7 +216,8 @@ def split_quantity(text: object, key: str) -> tuple[float, str]:
         if not isinstance(q, pint.Quantity):
             q = registry().Quantity(q)
         value = _magnitude(q, None, key, str(text))
-        unit = f"{q.units:~C}" if not q.dimensionless else ""
+        # an angle is dimensionless to pint but keeps its unit ("30 deg" is not 30)
+        unit = "" if q.unitless else f"{q.units:~C}"
     if not math.isfinite(value):
         raise DesignError(key, text, "value is not finite", "expected a finite number")
     return value, unit

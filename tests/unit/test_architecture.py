@@ -21,6 +21,7 @@ SRC = Path(__file__).resolve().parents[2] / "src" / "wingbeat"
 LAYERS = {
     "": 0,  # wingbeat/__init__.py
     "_jaxconfig": 0,
+    "concrete": 0,
     "errors": 0,
     "units": 0,
     "quantities": 0,

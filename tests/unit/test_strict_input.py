@@ -123,6 +123,9 @@ def test_ordinary_unit_expressions_still_parse():
     assert parse_quantity("30 °", "angle", "k") == pytest.approx(0.5235987755982988)
     assert parse_quantity("(2 m)**2", "area", "k") == pytest.approx(4.0)
     assert split_quantity("20 Hz", "k") == (20.0, "Hz")
+    # an angle keeps its unit (pint calls it dimensionless): a swept "30 deg" is not 30
+    assert split_quantity("30 deg", "k") == (30.0, "deg")
+    assert split_quantity("0.5", "k") == (0.5, "")
 
 
 # --- the CLI's error boundary -----------------------------------------------------------

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import equinox as eqx
 import jax.numpy as jnp
 
+from wingbeat.concrete import passing, real_scalar
 from wingbeat.errors import ParameterError
 
 __all__ = [
@@ -47,21 +48,24 @@ def _is_real(value: object) -> bool:
 
 
 def _positive(key: str, value: object, unit: str) -> float:
-    if not _is_real(value) or not (math.isfinite(value) and value > 0):
+    v = real_scalar(value)
+    if v is None or not (math.isfinite(v) and v > 0):
         raise ParameterError(key, value, "must be positive and finite", f"a float > 0 {unit}")
-    return float(value)
+    return passing(value, v)
 
 
 def _nonnegative(key: str, value: object, unit: str) -> float:
-    if not _is_real(value) or not (math.isfinite(value) and value >= 0):
+    v = real_scalar(value)
+    if v is None or not (math.isfinite(v) and v >= 0):
         raise ParameterError(key, value, "must be non-negative and finite", f"a float >= 0 {unit}")
-    return float(value)
+    return passing(value, v)
 
 
 def _finite(key: str, value: object, unit: str) -> float:
-    if not _is_real(value) or not math.isfinite(value):
+    v = real_scalar(value)
+    if v is None or not math.isfinite(v):
         raise ParameterError(key, value, "must be finite", f"a float {unit}")
-    return float(value)
+    return passing(value, v)
 
 
 def _check_signal(key: str, value, unit: str):

@@ -18,6 +18,8 @@ Models
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax.numpy as jnp
 
@@ -136,7 +138,7 @@ def _check_coefficient(name: str, value, positive: bool = False) -> None:
         v = float(value)
     except (TypeError, ValueError):
         return  # traced value inside a transform: validated at the boundary instead
-    if not jnp.isfinite(v) or (positive and v <= 0):
+    if not math.isfinite(v) or (positive and v <= 0):
         raise ParameterError(
             name, value, "invalid coefficient", "a finite number" + (" > 0" if positive else "")
         )

@@ -39,6 +39,7 @@ import numpy as np
 
 from wingbeat.aero.coefficients import CoefficientModel, whitney_wood2010
 from wingbeat.aero.quasi_steady import RHO_AIR
+from wingbeat.concrete import concrete
 from wingbeat.errors import ParameterError
 from wingbeat.geometry.planform import Planform
 
@@ -121,7 +122,7 @@ class PassiveAeroIntegrals(eqx.Module):
         not fix (``cr2``, ``rd_force``, ``rd_span``: lift force and the minor moments)
         come from :func:`equivalent_rectangle`.
         """
-        if not (np.isfinite(q_rotation) and q_rotation > 0):
+        if not (np.isfinite(concrete(q_rotation)) and concrete(q_rotation) > 0):
             raise ParameterError("q_rotation", q_rotation, "must be a finite number > 0")
         rect = equivalent_rectangle(q_span, q_hinge, rho)
         R, c = rect.span, rect.chord_length
@@ -155,7 +156,7 @@ def equivalent_rectangle(q_span, q_hinge, rho=RHO_AIR):
     from wingbeat.geometry.planform import Rectangular
 
     for key, v in (("q_span", q_span), ("q_hinge", q_hinge), ("rho", rho)):
-        if not (np.isfinite(v) and v > 0):
+        if not (np.isfinite(concrete(v)) and concrete(v) > 0):
             raise ParameterError(key, v, "must be a finite number > 0")
     aspect = 4.0 * q_span / (3.0 * q_hinge)
     chord = (3.0 * q_hinge / (0.5 * rho * aspect**3)) ** 0.2
@@ -164,7 +165,7 @@ def equivalent_rectangle(q_span, q_hinge, rho=RHO_AIR):
 
 def _check_coefficients(rotational_damping, rho):
     for key, v in (("rotational_damping", rotational_damping), ("rho", rho)):
-        if not (np.isfinite(v) and v >= 0):
+        if not (np.isfinite(concrete(v)) and concrete(v) >= 0):
             raise ParameterError(key, v, "must be a finite number ≥ 0")
 
 

@@ -489,7 +489,7 @@ def metric_sensitivities(
         )  # fmt: skip
 
     pre = periodic_steady_state(
-        system0, y_guess, transient_periods=transient_periods, n_samples=33,
+        system0, y_guess, transient_periods=transient_periods, n_samples=int(n_samples),
         rtol=options.rtol, atol=options.atol, max_steps=options.max_steps,
         newton_steps=options.newton_steps,
     )  # fmt: skip

@@ -1,5 +1,5 @@
-"""The ``wingbeat`` command line: ``cases``, ``check``, ``run``, ``calibrate``, ``sweep``
-and ``plot``.
+"""The ``wingbeat`` command line: ``cases``, ``check``, ``run``, ``calibrate``, ``sweep``,
+``sensitivity`` and ``plot``.
 
 One error boundary (:func:`main`):
 
@@ -53,6 +53,11 @@ _VerboseOption = Annotated[
                  help="Timed progress lines for every stage (and every stored sweep chunk), "
                  "also on a terminal; lists every file written."),
 ]  # fmt: skip
+
+
+_JsonOption = Annotated[
+    bool, typer.Option("--json", help="Print the summary as JSON on stdout.", metavar="")
+]
 
 
 def _verbosity(quiet: bool, verbose: bool) -> int:
@@ -128,9 +133,7 @@ def run_cmd(
     out: Annotated[
         Path | None, typer.Option("--out", help="Output folder (default ./wingbeat-out/CASE/).")
     ] = None,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="Print the summary as JSON on stdout.", metavar="")
-    ] = False,
+    as_json: _JsonOption = False,
     quiet: _QuietOption = False,
     verbose: _VerboseOption = False,
 ) -> None:
@@ -500,6 +503,95 @@ def _sweep_progress(stack, level: int = NORMAL, clock=None):
         bar[0].update(bar[1], completed=done)
 
     return progress
+
+
+@app.command("sensitivity")
+def sensitivity_cmd(
+    target: Annotated[str, typer.Argument(help="Bundled case name or design file.")],
+    wrt: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--wrt",
+            help="Design key to differentiate with respect to (repeat), "
+            "e.g. --wrt drive.frequency --wrt wings.rotation.hinge_stiffness.",
+        ),
+    ] = None,
+    metric: Annotated[
+        list[str] | None,
+        typer.Option("--metric", help="Cycle metric (repeat; default: all of the sweep's)."),
+    ] = None,
+    check: Annotated[
+        bool,
+        typer.Option(
+            "--check",
+            metavar="",
+            help="Also compute central differences of the full solve "
+            "(2 more solves per key) and show them beside the exact values.",
+        ),
+    ] = False,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default ./wingbeat-out/NAME-sensitivity/)."),
+    ] = None,
+    as_json: _JsonOption = False,
+    quiet: _QuietOption = False,
+    verbose: _VerboseOption = False,
+) -> None:
+    """Exact sensitivities ∂log M/∂log p of a forced design's steady cycle metrics to
+    design keys (implicit function theorem): a table, sensitivity.nc, sensitivity.png/pdf
+    and summary.json."""
+    from wingbeat.toml_file import read_toml
+
+    try:
+        level = _verbosity(quiet, verbose)
+        from wingbeat.cases import CASES
+
+        case = CASES.get(target)
+        path = case.design_path if case is not None else Path(target)
+        data = read_toml(path)  # a missing or unreadable file fails before JAX loads
+        name = case.name if case is not None else (data.get("meta") or {}).get("name") or path.stem
+        out_dir = out if out is not None else Path("wingbeat-out") / f"{name}-sensitivity"
+        _check_output_folder(out_dir, "--out")
+        if not wrt:
+            raise DesignFileError("--wrt: give at least one design key, e.g. --wrt drive.frequency")
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    _enable_compilation_cache()
+    from wingbeat.reports import sensitivity as report
+    from wingbeat.reports.io import write_outputs
+    from wingbeat.studies.sensitivity import design_sensitivities, prepare_sensitivities
+
+    try:  # every refusal before anything is computed or printed
+        problem = prepare_sensitivities(data, wrt, metric or (), source=str(path))
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    try:
+        with _status("sensitivities…", level) as status:
+            result = design_sensitivities(
+                problem, check=check, progress=lambda m: status.update(f"{name}: {m}…")
+            )
+            status.update(f"{name}: writing {out_dir}…")
+            summary = report.summary(result)
+            written = write_outputs(out_dir, summary, report.datasets(result),
+                                    report.figures(result))  # fmt: skip
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        header, rows = report.rows(result)
+        t = Table(*header, title=f"wingbeat sensitivity · {name}"
+                  + (" (exact / central differences)" if check else ""), box=None)  # fmt: skip
+        for r in rows:
+            t.add_row(*r)
+        _out.print(t)
+        keys = ", ".join(f"{k['key']} = {k['value']:.6g} {k['unit']}".strip()
+                         for k in summary["keys"])  # fmt: skip
+        _out.print(f"at {keys}; max Floquet multiplier {summary['max_floquet_multiplier']}; "
+                   f"{len(written)} files written to {out_dir}/")  # fmt: skip
+    if not result.success:
+        print(f"wingbeat: no sensitivities: {result.message}", file=sys.stderr)
+        raise typer.Exit(code=1)
 
 
 @app.command("plot")

@@ -141,8 +141,10 @@ class Wing(eqx.Module):
     hinge_rest_angle: float = 0.0
 
     def __check_init__(self):
+        if isinstance(self.inertia_W, jax.core.Tracer):
+            return  # traced (a transform): checked where the design was validated
         i = np.asarray(self.inertia_W)
-        if i.shape == (3, 3) and not isinstance(self.inertia_W, jax.core.Tracer):
+        if i.shape == (3, 3):
             scale = float(np.abs(i).max()) if np.all(np.isfinite(i)) else 1.0
             if not np.all(np.isfinite(i)) or not np.allclose(i, i.T, rtol=0, atol=1e-10 * scale):
                 raise ParameterError("inertia_W", i.tolist(), "must be a finite symmetric 3x3")

@@ -38,6 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from wingbeat.concrete import concrete
 from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["BalanceBarDifferential", "FLEXURE_NAMES"]
@@ -140,11 +141,11 @@ class BalanceBarDifferential(eqx.Module):
         AssemblyError
             Naming the first failing input pair and the reason.
         """
-        xs = np.linspace(*x_range, n)
-        qs = np.linspace(*q2_range, n)
+        xs = np.linspace(*concrete(x_range), n)
+        qs = np.linspace(*concrete(q2_range), n)
         X, Q = np.meshgrid(xs, qs, indexing="ij")
         *_, c_l, c_r = jax.vmap(self._geometry)(jnp.asarray(X.ravel()), jnp.asarray(Q.ravel()))
-        worst = np.maximum(np.abs(np.asarray(c_l)), np.abs(np.asarray(c_r)))
+        worst = np.maximum(np.abs(concrete(c_l)), np.abs(concrete(c_r)))
         bad = np.flatnonzero(worst > 1.0 - margin)
         if bad.size:
             i = bad[0]

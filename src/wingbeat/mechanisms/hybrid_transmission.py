@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.concrete import concrete
 from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["HybridTransmission", "dyad_joint", "finio_eq1"]
@@ -188,10 +189,10 @@ class HybridTransmission(eqx.Module):
         margin : float
             Required :meth:`assembly_margin` [-].
         """
-        d1 = np.linspace(*delta1_range, n)
-        d2 = np.linspace(*delta2_range, max(n // 4, 2))
+        d1 = np.linspace(*concrete(delta1_range), n)
+        d2 = np.linspace(*concrete(delta2_range), max(n // 4, 2))
         g1, g2 = np.meshgrid(d1, d2, indexing="ij")
-        m = np.asarray(self.assembly_margin(jnp.asarray(g1), jnp.asarray(g2)))
+        m = concrete(self.assembly_margin(jnp.asarray(g1), jnp.asarray(g2)))
         m = np.where(np.isfinite(m), m, -1.0)
         if (m < margin).any():
             i, j = np.unravel_index(np.argmin(m), m.shape)

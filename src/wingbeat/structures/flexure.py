@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from wingbeat.concrete import passing, real_scalar
 from wingbeat.errors import ParameterError
 from wingbeat.structures.materials import Material
 from wingbeat.structures.materials import material as _lookup_material
@@ -57,20 +58,17 @@ __all__ = [
 
 
 def _positive(key: str, value: object, unit: str) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, numbers.Real)
-        or not (math.isfinite(value) and value > 0)
-    ):
+    v = real_scalar(value)
+    if v is None or not (math.isfinite(v) and v > 0):
         raise ParameterError(key, value, "must be positive and finite", f"a float > 0 {unit}")
-    return float(value)
+    return passing(value, v)
 
 
 def _poisson(key: str, value: object) -> float:
-    v = value if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    v = real_scalar(value)
     if v is None or not (math.isfinite(v) and 0.0 <= v < 0.5):
         raise ParameterError(key, value, "invalid Poisson's ratio", "0 <= nu < 0.5 [-]")
-    return float(v)
+    return passing(value, v)
 
 
 def _yield_strain(key: str, value: object) -> float:

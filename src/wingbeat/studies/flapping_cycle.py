@@ -25,6 +25,7 @@ __all__ = [
     "FlappingCycle",
     "cycle_metrics",
     "flapping_cycle",
+    "wing_motion_map",
     "harmonic_phase",
     "rotation_lag",
 ]
@@ -54,7 +55,7 @@ def rotation_lag(time, stroke, rotation, period):
     return jnp.angle(jnp.exp(1j * lag))
 
 
-def _wing_motion(system):
+def wing_motion_map(system):
     """``y -> (n_wings, 2)`` angles (φ, ψ): the system's ``wing_motion`` if it has one
     (models whose rotation depends on the rates), else ``kinematics.wing_angles(q)``."""
     if hasattr(system, "wing_motion"):
@@ -77,7 +78,7 @@ def cycle_metrics(system, time, state, period):
     (first-harmonic phase of stroke minus rotation, wrapped to (−π, π]: positive
     = rotation behind stroke).
     """
-    ang = jax.vmap(_wing_motion(system))(state)
+    ang = jax.vmap(wing_motion_map(system))(state)
     phi, psi = ang[:, :, 0], ang[:, :, 1]
     return {
         "stroke_pp": jnp.max(phi, 0) - jnp.min(phi, 0),
@@ -206,7 +207,7 @@ class FlappingCycle(Status):
 def _cycle_arrays(system, ts, ys):
     # the system is an argument (not a closure) so models that differ only in array
     # leaves share one compilation
-    return jax.vmap(_wing_motion(system))(ys), jax.vmap(system.body_loads)(ts, ys)
+    return jax.vmap(wing_motion_map(system))(ys), jax.vmap(system.body_loads)(ts, ys)
 
 
 def flapping_cycle(system, solution: PeriodicSolution) -> FlappingCycle:

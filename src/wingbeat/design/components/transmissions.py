@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 from pydantic import Field, model_validator
 
+from wingbeat.concrete import concrete, passing
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import CrankSliderKinematics, DragParityKinematics, StrokeLock
 from wingbeat.dynamics.hybrid import HybridKinematics
@@ -100,7 +101,7 @@ class FlexureTable(Strict):
             flexure = Flexure.from_material(mat, length=self.length, width=self.width,
                                             thickness=self.thickness,
                                             poissons_ratio=self.poissons_ratio)  # fmt: skip
-        return float(flexure.stiffness)
+        return passing(flexure.stiffness, float(concrete(flexure.stiffness)))
 
 
 class BalanceBarTable(Strict):
@@ -171,7 +172,8 @@ class HybridFourBarTable(Strict):
         tr = HybridTransmission(self.L1, self.L2, self.L3, self.L4)
         r = self.delta1_range  # it must assemble there (AssemblyError naming the table)
         tr.check_assembly((-r, r), (0.0, 0.0), key="transmission")
-        return 0.5 * float(tr.stroke_totals(r, 0.0)[0])
+        total = tr.stroke_totals(r, 0.0)[0]
+        return 0.5 * passing(total, float(concrete(total)))
 
     def flexure_stiffness(self, key: str = "transmission"):
         """No flexures (ideal pins, as in the paper's kinematics)."""

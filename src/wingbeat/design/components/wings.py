@@ -30,6 +30,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from wingbeat.aero.correlated import RotationCorrelation
 from wingbeat.aero.passive import PassiveAeroIntegrals
+from wingbeat.concrete import concrete, is_traced, passing
 from wingbeat.design.fields import Quantity, Strict
 from wingbeat.dynamics.flapping import Wing
 from wingbeat.errors import DesignError
@@ -118,8 +119,8 @@ Rotation = Annotated[Union[tuple(ROTATIONS.values())], Field(discriminator="type
 
 def _stroke_inertia_only(inertia: np.ndarray) -> np.ndarray:
     """A slender-rod tensor with the wing's stroke inertia: ``T = ½ I φ̇²`` for any ψ."""
-    i = float(inertia[1, 1])
-    return np.diag([0.0, i, i])
+    i = inertia[1, 1]
+    return jnp.diag(jnp.array([0.0, i, i])) if is_traced(i) else np.diag([0.0, float(i), float(i)])
 
 
 def _wing(inertia, mass, center, rotation, aero) -> Wing:
@@ -128,7 +129,7 @@ def _wing(inertia, mass, center, rotation, aero) -> Wing:
     passive = rotation.type == "passive"
     return Wing(
         inertia_W=jnp.asarray(inertia),
-        mass=float(mass),
+        mass=passing(mass, float(concrete(mass))),
         center_W=jnp.asarray(center),
         hinge_stiffness=rotation.hinge_stiffness if passive else 0.0,
         aero=aero,
@@ -200,13 +201,16 @@ class RectangularPlateGeometry(Strict):
             props = plan.mass_properties(mass=self.mass, thickness=self.thickness)
         else:
             props = plan.mass_properties(areal_density=self.density(key), thickness=self.thickness)
-        inertia = np.array(props.inertia_W, dtype=float)
-        inertia[1, 1] += self.extra_inertia
+        # numpy, or jax.numpy while a value is traced (differentiating the build)
+        xp = jnp if any(map(is_traced, (self.extra_inertia, self.marker_mass))) else np
+        inertia = np.array(props.inertia_W, dtype=float) + xp.diag(
+            xp.array([0.0, self.extra_inertia, 0.0])
+        )
         mass, center = float(props.mass), np.asarray(props.center_W, dtype=float)
         if self.marker_radii:  # point masses at (r, 0, 0): about y_W and z_W, not the hinge
             m = self.marker_mass
             extra = m * sum(r**2 for r in self.marker_radii)
-            inertia = inertia + np.diag([0.0, extra, extra])
+            inertia = inertia + xp.diag(xp.array([0.0, extra, extra]))
             total = mass + m * len(self.marker_radii)
             center = (mass * center + m * np.array([sum(self.marker_radii), 0.0, 0.0])) / total
             mass = total
@@ -232,8 +236,9 @@ def inertia_tensor(table, key: str) -> np.ndarray:
     iyy = table.inertia_yy if table.inertia_yy is not None else izz - ixx
     if iyy <= 0:
         raise DesignError(f"{key}.inertia_zz", izz, "must exceed inertia_xx for a flat wing")
-    t = np.array([[ixx, ixy, 0], [ixy, iyy, 0], [0, 0, izz]])
-    if np.linalg.eigvalsh(t).min() <= 0:
+    rows = [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, izz]]
+    t = jnp.array(rows) if any(is_traced(v) for v in (ixx, iyy, izz, ixy)) else np.array(rows)
+    if np.linalg.eigvalsh(concrete(t)).min() <= 0:
         raise DesignError(
             f"{key}.inertia_xy", ixy, "makes the inertia tensor indefinite (not a real body)",
             f"|inertia_xy| < sqrt(inertia_xx·inertia_yy) = {np.sqrt(ixx * iyy):.3g} kg*m**2",

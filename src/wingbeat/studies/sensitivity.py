@@ -1,0 +1,579 @@
+"""Design sensitivities of a forced design's periodic steady state (``wingbeat sensitivity``).
+
+For dotted design keys p (``wings.rotation.hinge_stiffness``, ``transmission.crank_length``,
+``drive.frequency`` …, written in the design file in any unit) and the cycle metrics M of
+``wingbeat sweep`` (stroke, rotation and its lag, lift per wing, airframe torques, mean
+actuator power), :func:`design_sensitivities` returns M, the exact Jacobian dM/dp and the
+normalised sensitivities ∂ log M / ∂ log p at the design. Both stages are autodiff:
+
+1. **The build.** The system is built from the validated design by plain Python (tables,
+   assembly checks). For each key that build runs once more, eagerly, under
+   ``jax.jvp`` with the key's SI value as its input, giving the exact derivative of every
+   array of the system with respect to it (checks in the build see the value itself:
+   :mod:`wingbeat.concrete`). A key whose build is not differentiable yet (it goes
+   through scipy or a float conversion) is refused, naming the keys that are.
+2. **The steady state.** The system as a function of p is its first-order expansion
+   about the design, ``S(p) = S₀ + Σ_k (p_k − p₀_k) ∂S/∂p_k``: value and first derivative
+   equal the true build's at p₀, which is all a derivative at p₀ needs.
+   :func:`wingbeat.analysis.sensitivity.metric_sensitivities` then differentiates the
+   periodic steady state by the implicit function theorem (docs/models.md section 31).
+
+Metrics that are sampled extremes (``stroke_pp_*``, ``rotation_amp_*``) use the sampled
+extreme refined by the parabola through it and its two neighbours: the bare sampled
+maximum has a kink wherever two samples tie (its derivative jumps, section 31), the
+refined one follows the orbit's true extreme to the interpolation's accuracy. Their
+values therefore differ from the sweep's by that refinement (below 1e-4 relative at 201
+samples).
+
+``check=True`` adds central differences of the full solve: each key written into the
+design file's table at p₀ (1 ± h), validated and solved again exactly as
+``wingbeat run`` solves it — an independent check of both stages.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from wingbeat.analysis.results import CONVERGED, Status
+from wingbeat.design.values import apply_values
+from wingbeat.errors import DesignError, WingbeatError
+
+__all__ = [
+    "DesignSensitivities",
+    "SensitivityProblem",
+    "design_sensitivities",
+    "differentiable_keys",
+    "prepare_sensitivities",
+    "sensitivity_metrics",
+]
+
+_EXTREMES = ("stroke_pp_", "rotation_amp_")
+"""Metric names built from sampled extremes (refined by a parabola here)."""
+
+
+@dataclass(frozen=True)
+class DesignSensitivities(Status):
+    """Sensitivities of cycle metrics to design keys (:func:`design_sensitivities`).
+
+    Attributes
+    ----------
+    source : the design file (or case) they were computed for
+    keys : dotted design keys, in the order of the Jacobian's columns
+    key_units : the unit each key is written in, in the design file ("" for a bare number)
+    key_values : (n_p,) the keys' values in those units
+    si_units : SI unit of each key (the Jacobian's columns are per SI unit)
+    metrics : metric names (the Jacobian's rows); metric_units : their SI units
+    value : (n_k,) metric values at the design [SI]
+    jacobian : (n_k, n_p) dM/dp [metric SI unit / key SI unit]
+    log_sensitivity : (n_k, n_p) ∂ log M / ∂ log p [-]; NaN where M or p is 0
+    difference_jacobian : (n_k, n_p) central differences of the full solve [as
+        ``jacobian``], or None (not asked for)
+    difference_step : relative step h of the differences (p₀ (1 ± h)) [-]
+    max_floquet_multiplier : largest Floquet multiplier modulus of the steady orbit [-]
+    period : drive period [s]
+    elapsed : wall time of the computation [s]
+    success, message : the steady state or its derivative failed: success False, NaN
+        values and the reason
+    """
+
+    source: str
+    keys: tuple[str, ...]
+    key_units: tuple[str, ...]
+    key_values: np.ndarray
+    si_units: tuple[str, ...]
+    metrics: tuple[str, ...]
+    metric_units: tuple[str, ...]
+    value: np.ndarray
+    jacobian: np.ndarray
+    log_sensitivity: np.ndarray
+    difference_jacobian: np.ndarray | None
+    difference_step: float
+    max_floquet_multiplier: float
+    period: float
+    elapsed: float
+    success: bool
+    message: str
+
+    @property
+    def difference_log_sensitivity(self) -> np.ndarray | None:
+        """The central differences as ∂ log M / ∂ log p [-] (None without a check)."""
+        if self.difference_jacobian is None:
+            return None
+        return _log(self.difference_jacobian, self.value, self._si_values())
+
+    def _si_values(self) -> np.ndarray:
+        from wingbeat.units import to_si
+
+        return np.array([to_si(v, u)[0] for v, u in zip(self.key_values, self.key_units,
+                                                        strict=True)])  # fmt: skip
+
+    def to_xarray(self) -> xr.Dataset:
+        """Dataset over ``metric`` × ``key``: values, Jacobian, log-sensitivities (and the
+        differences), units as attributes and coordinates; reload with
+        :func:`wingbeat.reports.io.load_dataset`."""
+        coords = {
+            "metric": list(self.metrics),
+            "key": list(self.keys),
+            "metric_unit": ("metric", list(self.metric_units)),
+            "key_unit": ("key", list(self.key_units)),
+            "key_si_unit": ("key", list(self.si_units)),
+        }
+        data = {
+            "key_value": xr.Variable(("key",), self.key_values,
+                                     {"long_name": "design value of the key",
+                                      "units": "see key_unit"}),
+            "value": xr.Variable(("metric",), self.value,
+                                 {"long_name": "metric value at the design",
+                                  "units": "SI (see metric_unit)"}),
+            "jacobian": xr.Variable(("metric", "key"), self.jacobian,
+                                    {"long_name": "d metric / d key (implicit function theorem)",
+                                     "units": "metric_unit / key_si_unit"}),
+            "log_sensitivity": xr.Variable(("metric", "key"), self.log_sensitivity,
+                                           {"long_name": "d log metric / d log key",
+                                            "units": "1"}),
+        }  # fmt: skip
+        if self.difference_jacobian is not None:
+            data["difference_jacobian"] = xr.Variable(
+                ("metric", "key"), self.difference_jacobian,
+                {"long_name": "d metric / d key by central differences of the full solve",
+                 "units": "metric_unit / key_si_unit"},
+            )  # fmt: skip
+            data["difference_log_sensitivity"] = xr.Variable(
+                ("metric", "key"), self.difference_log_sensitivity,
+                {"long_name": "d log metric / d log key by central differences", "units": "1"},
+            )  # fmt: skip
+        attrs = {
+            **self.status_attrs(),
+            "source": self.source,
+            "difference_step": self.difference_step,
+            "max_floquet_multiplier": self.max_floquet_multiplier,
+            "period_s": self.period,
+            "elapsed_s": self.elapsed,
+        }
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _log(jac, value, p):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = jac * p[None, :] / value[:, None]
+    return np.where((value[:, None] != 0) & (p[None, :] != 0), out, np.nan)
+
+
+# ----------------------------------------------------------------------------------------
+# keys
+# ----------------------------------------------------------------------------------------
+def _raw(data: dict, key: str):
+    cur = data
+    for part in key.split("."):
+        if not isinstance(cur, dict) or part not in cur:
+            return None
+        cur = cur[part]
+    return cur
+
+
+def _model_value(design, key: str):
+    cur = design
+    for part in key.split("."):
+        if not hasattr(cur, part):
+            return None
+        cur = getattr(cur, part)
+    return cur
+
+
+def _set_path(model, parts: Sequence[str], value):
+    """A copy of the pydantic model with ``value`` at the attribute path (not validated)."""
+    head, *rest = parts
+    if not rest:
+        return model.model_copy(update={head: value})
+    return model.model_copy(update={head: _set_path(getattr(model, head), rest, value)})
+
+
+def _float_keys(model, prefix: str = ""):
+    import pydantic
+
+    for name in type(model).model_fields:
+        v = getattr(model, name)
+        if isinstance(v, pydantic.BaseModel):
+            yield from _float_keys(v, f"{prefix}{name}.")
+        elif isinstance(v, float):
+            yield f"{prefix}{name}"
+
+
+_NOT_DESIGN = ("meta.", "solver.", "studies.", "variants.", "body.")
+
+
+def differentiable_keys(resolved, data: dict) -> list[str]:
+    """The keys written in ``data`` (a design file's table) that
+    :func:`design_sensitivities` can differentiate: numeric values of the components
+    whose system build is differentiable (``jax.jvp`` through it succeeds)."""
+    design = resolved.design
+    return [k for k in _float_keys(design) if not k.startswith(_NOT_DESIGN)
+            and _raw(data, k) is not None and _tangent(design, k)[1] is None]  # fmt: skip
+
+
+def _some_keys(resolved, data: dict) -> str:
+    """An allowed-values text for a refused key: how many keys of the file can be
+    differentiated, and a few of them (an error message stays one readable line)."""
+    keys = differentiable_keys(resolved, data)
+    shown = ", ".join(keys[:6]) + (", …" if len(keys) > 6 else "")
+    return f"{len(keys)} keys of this file can be differentiated, e.g. {shown}"
+
+
+def _metric_list(names) -> str:
+    """``stroke_pp_left, stroke_pp_right, …`` as ``stroke_pp_left/right, …``."""
+    out, seen = [], set()
+    for n in names:
+        if n.endswith("_left") and n[:-5] + "_right" in names:
+            out.append(n + "/right")
+            seen.add(n[:-5] + "_right")
+        elif n not in seen:
+            out.append(n)
+    return ", ".join(out)
+
+
+def _tangent(design, key: str):
+    """(∂(system arrays)/∂key at the design, None) or (None, reason)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.design.vehicle import build_system
+
+    parts = key.split(".")
+    x0 = float(_model_value(design, key))
+
+    def arrays(x):
+        system = arrays_as_leaves(build_system(_set_path(design, parts, x)))
+        return eqx.partition(system, eqx.is_inexact_array)
+
+    try:
+        base_dyn, base_static = arrays(x0)
+        (dyn, static), (tangent, _) = jax.jvp(arrays, (jnp.asarray(x0),), (jnp.asarray(1.0),))
+    except WingbeatError as err:
+        return None, f"its value is refused while differentiating the build ({err})"
+    except Exception as err:  # a float conversion, numpy or scipy inside the build
+        return None, f"building the system from it is not differentiable yet ({type(err).__name__})"
+    same = jax.tree_util.tree_structure(dyn) == jax.tree_util.tree_structure(base_dyn)
+    if not same or not eqx.tree_equal(static, base_static):
+        return None, "the system's structure changes with it (not a continuous value)"
+    return tangent, None
+
+
+def _key_table(resolved, data: dict, keys: Sequence[str]):
+    """(SI values, design values, design units, SI units, tangents) of the keys."""
+    from wingbeat.units import split_quantity, to_si
+
+    if not keys:
+        raise DesignError("--wrt", None, "give at least one design key",
+                          "e.g. --wrt drive.frequency --wrt wings.rotation.hinge_stiffness")  # fmt: skip
+    dup = next((k for i, k in enumerate(keys) if k in keys[:i]), None)
+    if dup is not None:
+        raise DesignError("--wrt", dup, "is given twice", "each key once")
+    si, vals, units, si_units, tangents = [], [], [], [], []
+    for key in keys:
+        if key.startswith(_NOT_DESIGN):
+            raise DesignError("--wrt", key, "is not a component value of the design",
+                              "a key of [actuator], [drive], [transmission], [wings] or "
+                              "[aerodynamics]")  # fmt: skip
+        raw = _raw(data, key)
+        value = _model_value(resolved.design, key)
+        if raw is None or value is None:
+            raise DesignError(
+                "--wrt", key, "is not written in this design file", _some_keys(resolved, data)
+            )
+        if isinstance(raw, bool) or not isinstance(value, float):
+            raise DesignError(
+                "--wrt", key, f"is not a number ({raw!r})", _some_keys(resolved, data)
+            )
+        v, unit = split_quantity(raw, key)
+        written = re.fullmatch(r"\s*[-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?\s*(\S.*?)\s*", str(raw))
+        if unit and written:  # the unit as the file writes it ("uN*m/rad", not "m*µN/rad")
+            unit = written.group(1)
+        factor, si_unit = to_si(1.0, unit)
+        if not math.isclose(v * factor, value, rel_tol=1e-9, abs_tol=1e-300):
+            raise DesignError("--wrt", key, f"is not a plain quantity ({raw!r} is used as "
+                              f"{value:g} SI, not {v * factor:g})", "a dimensional value")  # fmt: skip
+        tangent, why = _tangent(resolved.design, key)
+        if tangent is None:
+            raise DesignError("--wrt", key, why, _some_keys(resolved, data))
+        si.append(value)
+        vals.append(v)
+        units.append(unit)
+        si_units.append(si_unit)
+        tangents.append(tangent)
+    return np.array(si), np.array(vals), tuple(units), tuple(si_units), tangents
+
+
+# ----------------------------------------------------------------------------------------
+# metrics
+# ----------------------------------------------------------------------------------------
+def sensitivity_metrics(resolved) -> dict[str, str]:
+    """The cycle metrics :func:`design_sensitivities` differentiates for this design,
+    name -> SI unit (the sweep's metrics, without the Floquet multiplier). DesignError
+    if the design is not a forced one."""
+    from wingbeat.studies.crank_drive import is_crank_drive
+    from wingbeat.studies.vehicle import sweep_point
+
+    drive = resolved.design.drive
+    if (
+        getattr(drive, "prescribes_stroke", False)
+        or is_crank_drive(resolved.system)
+        or (resolved.system.autonomous)
+    ):
+        raise DesignError(
+            "drive.type", drive.type,
+            "sensitivities need a periodically forced design; this one's period is set by "
+            "its own motion (an autonomous orbit) or its stroke is prescribed, and their "
+            "derivatives are not implemented yet", 'a "sinusoid" or "spar-sinusoids" drive',
+        )  # fmt: skip
+    units = sweep_point(resolved).units
+    return {k: u for k, u in units.items() if k != "max_floquet_multiplier"}
+
+
+@functools.lru_cache(maxsize=16)
+def _metric_vector(sweep_metrics: Callable, names: tuple[str, ...]) -> Callable:
+    """``(system, ts, ys) -> (n_k,)`` of the named sweep metrics, the sampled extremes
+    refined by a parabola (one function object per (metrics, names): one compilation)."""
+
+    def metric(system, ts, ys):
+        import jax
+        import jax.numpy as jnp
+
+        from wingbeat.studies.flapping_cycle import wing_motion_map
+
+        out = dict(sweep_metrics(system, ts, ys))
+        if any(n.startswith("rms_") for n in names):  # √ without its infinite slope at 0
+            from wingbeat.studies.flapping_cycle import ROLL, YAW
+
+            tq = jnp.sum(jax.vmap(system.body_loads)(ts, ys)["torque_B"][:-1], axis=1)
+            ms = jnp.mean(tq**2, axis=0)
+            rms = jnp.where(ms > 0, jnp.sqrt(jnp.where(ms > 0, ms, 1.0)), 0.0)
+            out["rms_roll_torque"], out["rms_yaw_torque"] = rms[ROLL], rms[YAW]
+        if any(n.startswith(_EXTREMES) for n in names):
+            ang = jax.vmap(wing_motion_map(system))(ys[:-1])  # (n−1, wings, 2); last = first
+            phi, psi = ang[..., 0], ang[..., 1]
+            for i, side in enumerate(("left", "right")):
+                out[f"stroke_pp_{side}"] = _peak(phi[:, i]) + _peak(-phi[:, i])
+                out[f"rotation_amp_{side}"] = 0.5 * (_peak(psi[:, i]) + _peak(-psi[:, i]))
+        return jnp.stack([jnp.asarray(out[n], dtype=float) for n in names])
+
+    return metric
+
+
+def _peak(x):
+    """Largest value of a periodic sampled signal (last sample excluded), refined by the
+    parabola through the largest sample and its neighbours (traceable)."""
+    import jax.numpy as jnp
+
+    i = jnp.argmax(x)
+    n = x.shape[0]
+    a, b, c = x[(i - 1) % n], x[i], x[(i + 1) % n]
+    curv = 2.0 * b - a - c
+    return b + jnp.where(curv > 0, (a - c) ** 2 / (8.0 * jnp.where(curv > 0, curv, 1.0)), 0.0)
+
+
+# ----------------------------------------------------------------------------------------
+# the computation
+# ----------------------------------------------------------------------------------------
+class _Expansion:
+    """``p -> S₀ + Σ_k (p_k − p₀_k) ∂S/∂p_k``: the system as a traceable function of the
+    keys' SI values, exact to first order about the design (identity-hashed: one
+    compilation per expansion)."""
+
+    def __init__(self, base, tangents, p0):
+        import equinox as eqx
+
+        self.dyn, self.static = eqx.partition(base, eqx.is_inexact_array)
+        self.tangents = tangents
+        self.p0 = np.asarray(p0, dtype=float)
+
+    def __call__(self, p):
+        import equinox as eqx
+        import jax
+
+        from wingbeat.concrete import is_traced
+
+        if not is_traced(p) and np.array_equal(np.asarray(p), self.p0):
+            # the design itself, leaves as built: its steady-state solve is the one
+            # `wingbeat run` compiled (same array types), not a new compilation
+            return eqx.combine(self.dyn, self.static)
+        dp = p - self.p0
+        dyn = self.dyn
+        for k, t in enumerate(self.tangents):
+            dyn = jax.tree_util.tree_map(lambda a, b, k=k: a + dp[k] * b, dyn, t)
+        return eqx.combine(dyn, self.static)
+
+
+@dataclass(frozen=True)
+class SensitivityProblem:
+    """A checked sensitivity request (:func:`prepare_sensitivities`): the validated design,
+    the keys with their values and the build's derivatives, and the metric names."""
+
+    data: dict
+    source: str
+    resolved: object
+    keys: tuple[str, ...]
+    p0: np.ndarray
+    key_values: np.ndarray
+    key_units: tuple[str, ...]
+    si_units: tuple[str, ...]
+    tangents: list
+    metrics: tuple[str, ...]
+    metric_units: tuple[str, ...]
+
+
+def prepare_sensitivities(
+    data: dict, keys: Sequence[str], metrics: Sequence[str] = (), source: str = "<design>"
+) -> SensitivityProblem:
+    """Validate a sensitivity request and differentiate the design's build (seconds, no
+    steady state solved): everything :func:`design_sensitivities` refuses is refused here.
+
+    Raises
+    ------
+    DesignError
+        An invalid design, a key that is not written in it, not a number or whose build
+        is not differentiable, an unknown metric, or a design that is not forced.
+    """
+    from wingbeat.design.load import validate
+
+    keys = tuple(keys)
+    resolved = validate(data, source)
+    available = sensitivity_metrics(resolved)
+    names = tuple(metrics) or tuple(available)
+    for m in names:
+        if m not in available:
+            raise DesignError(
+                "--metric",
+                m,
+                "is not a cycle metric of this design",
+                "one of " + _metric_list(tuple(available)),
+            )
+    p0, values, units, si_units, tangents = _key_table(resolved, data, keys)
+    return SensitivityProblem(
+        data=data, source=source, resolved=resolved, keys=keys, p0=p0, key_values=values,
+        key_units=units, si_units=si_units, tangents=tangents, metrics=names,
+        metric_units=tuple(available[m] for m in names),
+    )  # fmt: skip
+
+
+def design_sensitivities(
+    data: dict | SensitivityProblem,
+    keys: Sequence[str] = (),
+    metrics: Sequence[str] = (),
+    *,
+    source: str = "<design>",
+    check: bool = False,
+    difference_step: float = 1e-4,
+    progress: Callable[[str], None] | None = None,
+) -> DesignSensitivities:
+    """Exact sensitivities of cycle metrics of a forced design's steady state.
+
+    Parameters
+    ----------
+    data : dict or SensitivityProblem
+        The design file's table (as read from TOML; not changed), or a request already
+        checked by :func:`prepare_sensitivities` (then ``keys``, ``metrics`` and
+        ``source`` are taken from it).
+    keys : dotted design keys to differentiate with respect to (each written in the file)
+    metrics : metric names (:func:`sensitivity_metrics`); default all of them
+    source : the file's name, for the result
+    check : also compute central differences of the full solve (2 solves per key)
+    difference_step : their relative step h [-] (absolute h × 1 design unit at 0)
+    progress : callable(str), told what is being computed
+
+    Returns
+    -------
+    DesignSensitivities
+        ``success`` False with the reason if the steady state or its derivative failed.
+
+    Raises
+    ------
+    DesignError
+        As :func:`prepare_sensitivities`.
+    """
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
+    if isinstance(data, SensitivityProblem):
+        prob = data
+    else:
+        say("differentiating the system's build")
+        prob = prepare_sensitivities(data, keys, metrics, source)
+
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.analysis.sensitivity import FixedPointOptions, metric_sensitivities
+    from wingbeat.studies.vehicle import sweep_point
+
+    resolved = prob.resolved
+    solver = resolved.design.solver
+    base = arrays_as_leaves(resolved.system)
+    metric = _metric_vector(sweep_point(resolved).metrics, prob.metrics)
+    options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
+    say("steady state and its derivatives (compiling: a few minutes the first time)")
+    res = metric_sensitivities(
+        _Expansion(base, prob.tangents, prob.p0), jnp.asarray(prob.p0), metric,
+        base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=prob.metrics,
+        metric_units=prob.metric_units, transient_periods=solver.transient_periods,
+        n_samples=solver.samples_per_period, options=options,
+    )  # fmt: skip
+    diff = None
+    if check and res.success:
+        diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units, metric,
+                            len(prob.metrics), prob.source, difference_step, say)  # fmt: skip
+    mult = float(np.max(np.abs(res.floquet_multipliers))) if res.success else float("nan")
+    jac = np.array(res.jacobian, dtype=float)
+    kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and res.value[i] == 0]
+    jac[kinked] = np.nan  # an RMS of zero (a symmetric design's torque) has a kink, no slope
+    if diff is not None:
+        diff = np.array(diff, dtype=float)
+        diff[kinked] = np.nan
+    return DesignSensitivities(
+        source=prob.source, keys=prob.keys, key_units=prob.key_units,
+        key_values=prob.key_values, si_units=prob.si_units, metrics=prob.metrics,
+        metric_units=prob.metric_units, value=res.value, jacobian=jac,
+        log_sensitivity=_log(jac, res.value, prob.p0), difference_jacobian=diff,
+        difference_step=float(difference_step), max_floquet_multiplier=mult,
+        period=res.period, elapsed=time.perf_counter() - t0, success=res.success,
+        message=CONVERGED if res.success else res.message,
+    )  # fmt: skip
+
+
+def _differences(data, keys, values, units, metric, n_k, source, h, say):
+    """Central differences of the metrics: each key written into the file's table at
+    p₀ (1 ± h), validated and solved as ``wingbeat run`` solves it [SI per SI unit]; a
+    column of NaN where either solve failed."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.design.load import validate
+    from wingbeat.studies.steady import solve
+    from wingbeat.units import to_si
+
+    evaluate = eqx.filter_jit(metric)
+    cols = []
+    for k, (key, v, unit) in enumerate(zip(keys, values, units, strict=True)):
+        step = h * abs(v) if v != 0 else h
+        out = []
+        for j, sign in enumerate((1.0, -1.0)):
+            say(f"central differences: {key} {'+' if sign > 0 else '−'} h "
+                f"(solve {2 * k + j + 1} of {2 * len(keys)})")  # fmt: skip
+            point = validate(apply_values(data, [key], [v + sign * step], [unit]), source)
+            system = arrays_as_leaves(point.system)
+            sol = solve(system, point.design.solver)
+            if not sol.success:
+                break
+            m = evaluate(system, jnp.asarray(sol.time), jnp.asarray(sol.state))
+            out.append(np.asarray(m, dtype=float))
+        cols.append((out[0] - out[1]) / (2.0 * to_si(step, unit)[0]) if len(out) == 2 else None)
+    return np.stack([c if c is not None else np.full(n_k, np.nan) for c in cols], axis=1)

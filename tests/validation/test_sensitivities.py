@@ -1,0 +1,92 @@
+"""``wingbeat sensitivity`` on a bundled case, end to end, against central differences.
+
+The hybrid-actuator design (forced at 30 Hz, symmetric at δ2 = 0) differentiated with
+respect to three keys of three components — the drive frequency, the actuator's
+stiffness and the four-bar's input link L1 — by the CLI in this process with
+``--check``: the exact sensitivities (the build by ``jax.jvp``, the steady state by the
+implicit function theorem) against central differences of the full solve, in which each
+key is written into the design file at p (1 ± 1e-4), validated and solved again as
+``wingbeat run`` solves it. At the design's rtol 1e-9 the differences resolve a
+log-sensitivity to about 1e-5; measured, the largest disagreement is 4e-6.
+
+The case's own run is requested first: its steady-state solve is the one the
+sensitivity's first solve and the differences reuse (one compilation per session).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import run_cli
+from wingbeat.reports.io import load_dataset
+
+KEYS = ("drive.frequency", "actuator.stiffness", "transmission.L1")
+
+
+@pytest.fixture(scope="module")
+def hybrid_sensitivity(case_run, tmp_path_factory):
+    case_run("hybrid-actuator")
+    folder = tmp_path_factory.mktemp("sensitivity")
+    args = ["sensitivity", "hybrid-actuator", "--check", "--json", "--out", folder / "out"]
+    for k in KEYS:
+        args += ["--wrt", k]
+    proc = run_cli(args, folder)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(proc.stdout), folder / "out"
+
+
+def _table(summary, field):
+    return np.array([[np.nan if v is None else v for v in m[field]] for m in summary["metrics"]])
+
+
+def test_exact_sensitivities_equal_central_differences(hybrid_sensitivity):
+    summary, _ = hybrid_sensitivity
+    assert summary["converged"] and summary["message"] == "converged"
+    assert [k["key"] for k in summary["keys"]] == list(KEYS)
+    assert [k["unit"] for k in summary["keys"]] == ["Hz", "N/m", "um"]
+    exact, diff = _table(summary, "log_sensitivity"), _table(summary, "difference_log_sensitivity")
+    names = [m["metric"] for m in summary["metrics"]]
+    finite = np.isfinite(exact)
+    assert np.array_equal(finite, np.isfinite(diff))
+    # stroke, lift and power per wing (zero metrics have no log-sensitivity)
+    assert finite.sum() >= 12, names
+    assert np.max(np.abs(exact[finite] - diff[finite])) < 2e-5
+    big = finite & (np.abs(exact) > 0.1)
+    assert np.max(np.abs(exact[big] / diff[big] - 1.0)) < 1e-4
+    # the frequency moves the lift about as the square of the wing speed f·Φ
+    lift = names.index("mean_lift_left")
+    stroke = names.index("stroke_pp_left")
+    assert exact[lift, 0] == pytest.approx(2.0 + 2.0 * exact[stroke, 0], abs=0.01)
+
+
+def test_symmetric_design_and_kinks_are_reported_as_such(hybrid_sensitivity):
+    summary, _ = hybrid_sensitivity
+    by = {m["metric"]: m for m in summary["metrics"]}
+    for name in ("stroke_pp", "mean_lift"):  # mirror wings: identical rows
+        left, right = by[f"{name}_left"], by[f"{name}_right"]
+        assert left["value"] == pytest.approx(right["value"], rel=1e-12)
+        np.testing.assert_allclose(left["derivative_si"], right["derivative_si"], rtol=1e-9)
+    # at δ2 = 0 no net yaw: the mean is 0 with derivative 0, the RMS of 0 has a kink
+    assert by["mean_yaw_torque"]["value"] == 0.0
+    assert by["mean_yaw_torque"]["derivative_si"] == [0.0, 0.0, 0.0]
+    assert by["rms_yaw_torque"]["derivative_si"] == [None, None, None]
+    assert by["rms_yaw_torque"]["log_sensitivity"] == [None, None, None]
+
+
+def test_files_reload_with_the_printed_numbers(hybrid_sensitivity):
+    summary, out = hybrid_sensitivity
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["sensitivity.nc", "sensitivity.pdf", "sensitivity.png", "summary.json"]
+    assert json.loads((out / "summary.json").read_text()) == summary
+    ds = load_dataset(out / "sensitivity.nc")
+    assert list(ds["key"].values) == list(KEYS)
+    assert list(ds["key_unit"].values) == ["Hz", "N/m", "um"]
+    assert ds.attrs["status"] == "success" and ds.attrs["source"].endswith("hybrid_actuator.toml")
+    np.testing.assert_array_equal(ds["log_sensitivity"].values,
+                                  _table(summary, "log_sensitivity"))  # fmt: skip
+    np.testing.assert_array_equal(ds["jacobian"].values, _table(summary, "derivative_si"))
+    assert ds["jacobian"].attrs["units"] == "metric_unit / key_si_unit"
+    assert ds["difference_log_sensitivity"].shape == (len(summary["metrics"]), len(KEYS))
