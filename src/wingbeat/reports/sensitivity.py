@@ -6,6 +6,7 @@ normalised sensitivities. Metric values are shown in the registry's display unit
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -110,10 +111,13 @@ def figures(result) -> dict:
         if diff is not None:
             ax.plot(diff[:, j], pos, "o", mfc="none", mec="k", ms=3, lw=0,
                     label="central differences" if j == 0 else None)  # fmt: skip
+    for i in np.flatnonzero(~np.isfinite(result.log_sensitivity).any(axis=1)):
+        ax.text(0.02, 1 - (i + 0.5) / n_m, "no derivative (value 0, or a kink)",
+                transform=ax.transAxes, va="center", fontsize=7, color="0.35")  # fmt: skip
     ax.axvline(0.0, color="k", lw=0.6)
     ax.set_yticks(y, list(result.metrics))
     ax.invert_yaxis()
     ax.set_xlabel(quantity("log_sensitivity").label)
-    ax.set_title(f"{result.source}: sensitivities at the design", loc="left")
+    ax.set_title(f"{Path(result.source).name}: sensitivities at the design", loc="left")
     style.legend_below(ax, ncols=1)
     return {"sensitivity": fig}
