@@ -15,8 +15,8 @@ import xarray as xr
 from matplotlib.ticker import NullFormatter
 
 from wingbeat.dynamics.mfi_thorax import INPUTS
-from wingbeat.quantities import quantity
-from wingbeat.reports import style
+from wingbeat.quantities import annotate, quantity
+from wingbeat.reports import steady_cycle, style
 from wingbeat.studies.mfi_thorax import MFIThoraxRun
 
 __all__ = ["datasets", "figures", "summary"]
@@ -337,9 +337,7 @@ def datasets(r: MFIThoraxRun) -> dict[str, xr.Dataset]:
         )  # fmt: skip
     ss = r.steady_state
     if ss is not None and ss.run.cycle is not None:
-        from wingbeat.reports.vehicle import datasets as vehicle_datasets
-
-        ds = vehicle_datasets(ss.run)["steady_state"]
+        ds = annotate(steady_cycle.datasets(ss.run)["steady_state"])
         # the four actuators' outputs as one (time, actuator) variable each
         names = [v for v in ds.data_vars if str(v).startswith("actuator_")]
         fields = sorted({str(v).split("_", 2)[2] for v in names})

@@ -18,6 +18,7 @@ from wingbeat.reports import (
     crank_drive,
     differential_lock,
     mfi_thorax,
+    steady_cycle,
     style,
     tec_vehicle,
 )
@@ -26,7 +27,7 @@ from wingbeat.studies.crank_drive import CrankDriveRun
 from wingbeat.studies.differential_lock import DifferentialLockRun
 from wingbeat.studies.mfi_thorax import MFIThoraxRun
 from wingbeat.studies.tec_vehicle import TECRun
-from wingbeat.studies.vehicle import VehicleRun
+from wingbeat.studies.vehicle_run import VehicleRun
 
 __all__ = ["datasets", "figures", "summary"]
 
@@ -119,20 +120,7 @@ def _datasets(r) -> dict[str, xr.Dataset]:
         return tec_vehicle.datasets(r)
     if isinstance(r, MFIThoraxRun):
         return mfi_thorax.datasets(r)
-    from wingbeat import __version__
-
-    if r.cycle is None:
-        return {}
-    ds = r.cycle.to_xarray()
-    for name, v in r.outputs.items():
-        if v.ndim == 1:
-            ds[name] = ("time", v)
-    ds["aero_stroke_torque"] = (("time", "wing"), r.outputs["aero_stroke_torque"], {"units": "N m"})
-    for name, v in r.power.items():
-        ds[f"power_{name}"] = ("time", v, {"units": "W"})
-    ds.attrs.update(design=r.resolved.source, wingbeat_version=__version__,
-                    **r.solution.status_attrs(), period_s=r.solution.period)  # fmt: skip
-    return {"steady_state": ds}
+    return steady_cycle.datasets(r)
 
 
 def figures(

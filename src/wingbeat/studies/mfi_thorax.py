@@ -465,7 +465,7 @@ class ThoraxSteadyState:
 
 def thorax_steady_state(table, resolved, progress=None) -> ThoraxSteadyState:
     """The ``[studies.thorax_steady_state]`` table: the design's steady state by
-    :func:`wingbeat.studies.vehicle.solve` (and its cycle, outputs and power balance), and
+    `wingbeat.studies.steady.solve` (and its cycle, outputs and power balance), and
     the linear model from the same components at the same drive. A solve that fails is
     returned with its message (a transient that takes the spars past the differential's
     phase limit ends in non-finite wing angles, and so fails)."""
@@ -474,7 +474,8 @@ def thorax_steady_state(table, resolved, progress=None) -> ThoraxSteadyState:
     from wingbeat.analysis.periodic import arrays_as_leaves
     from wingbeat.dynamics.mfi_thorax import linear_thorax
     from wingbeat.studies.flapping_cycle import flapping_cycle
-    from wingbeat.studies.vehicle import VehicleRun, cycle_outputs, solve
+    from wingbeat.studies.steady import solve
+    from wingbeat.studies.vehicle_run import VehicleRun, cycle_outputs
 
     say = progress or (lambda _msg: None)
     system = arrays_as_leaves(resolved.system)

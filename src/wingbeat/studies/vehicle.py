@@ -11,83 +11,16 @@ frozen :class:`VehicleRun`; :mod:`wingbeat.reports.vehicle` turns it into files.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from wingbeat.analysis.periodic import (
-    PeriodicSolution,
-    arrays_as_leaves,
-)
+from wingbeat.analysis.periodic import arrays_as_leaves
 from wingbeat.design.vehicle import ResolvedVehicle
-from wingbeat.studies.flapping_cycle import FlappingCycle, flapping_cycle
+from wingbeat.studies.flapping_cycle import flapping_cycle
 from wingbeat.studies.steady import solve
+from wingbeat.studies.vehicle_run import VehicleRun, cycle_outputs
 
 __all__ = ["VehicleRun", "cycle_outputs", "run", "solve", "sweep_point"]
-
-
-@dataclass(frozen=True)
-class VehicleRun:
-    """All results of one vehicle run (SI).
-
-    Attributes
-    ----------
-    resolved : ResolvedVehicle
-        The design and system the results were computed for.
-    solution : PeriodicSolution
-    cycle : FlappingCycle or None
-        Wing motion and airframe loads over the steady period (None if it failed).
-    outputs : dict name -> array (n,) or (n, k)
-        The system's outputs (actuator current, torque, force …; aerodynamic stroke
-        torque) at the cycle's samples.
-    power : dict name -> array (n,)
-        ``actuator``, ``aero`` and ``stored`` power over the cycle [W].
-    """
-
-    resolved: ResolvedVehicle
-    solution: PeriodicSolution
-    cycle: FlappingCycle | None
-    outputs: dict
-    power: dict
-
-    @property
-    def success(self) -> bool:
-        """The steady state converged."""
-        return self.solution.success
-
-    @property
-    def message(self) -> str:
-        """The solver's message."""
-        return self.solution.message
-
-    @property
-    def power_balance_residual(self) -> float:
-        """``|∮(P_actuator + P_aero) dt| / |∮ P_aero dt|`` over the cycle [-]: the net work
-        left over, relative to the energy the air dissipates. The stored energy returns
-        to its start over a period, so this is 0 up to integration and quadrature error
-        (trapezoid on the samples); NaN if the solve failed."""
-        if self.cycle is None:
-            return float("nan")
-        t = np.asarray(self.cycle.time)
-        pa, pq = np.asarray(self.power["actuator"]), np.asarray(self.power["aero"])
-        return float(abs(np.trapezoid(pa + pq, t)) / abs(np.trapezoid(pq, t)))
-
-
-@eqx.filter_jit
-def _outputs(system, ts, ys):
-    outs = jax.vmap(system.outputs)(ts, ys)
-    power = jax.vmap(system.power_balance)(ts, ys)
-    return outs, power
-
-
-def cycle_outputs(system, solution: PeriodicSolution) -> tuple[dict, dict]:
-    """The system's outputs and power balance at a solution's samples (numpy arrays)."""
-    outs, power = _outputs(system, jnp.asarray(solution.time), jnp.asarray(solution.state))
-    return ({k: np.asarray(v) for k, v in outs.items()},
-            {k: np.asarray(v) for k, v in power.items()})  # fmt: skip
 
 
 def run(resolved: ResolvedVehicle, progress=None):
