@@ -580,15 +580,18 @@ def sensitivity_cmd(
         print(json.dumps(summary, indent=2))
     else:
         header, rows = report.rows(result)
-        t = Table(*header, title=f"wingbeat sensitivity · {name}"
-                  + (" (exact / central differences)" if check else ""), box=None)  # fmt: skip
+        what = "∂log M/∂log p" + (", exact / central differences" if check else "")
+        t = Table(title=f"wingbeat sensitivity · {name} ({what})", box=None)
+        for i, h in enumerate(header):
+            t.add_column(h, no_wrap=i < 2, justify="left" if i < 2 else "right")
         for r in rows:
             t.add_row(*r)
         _out.print(t)
-        keys = ", ".join(f"{k['key']} = {k['value']:.6g} {k['unit']}".strip()
-                         for k in summary["keys"])  # fmt: skip
-        _out.print(f"at {keys}; max Floquet multiplier {summary['max_floquet_multiplier']}; "
-                   f"{len(written)} files written to {out_dir}/")  # fmt: skip
+        for line in report.key_legend(result):
+            _out.print(line)
+        mult = summary["max_floquet_multiplier"]
+        mult = f"{mult:.4g}" if mult is not None else "—"
+        _out.print(f"largest Floquet multiplier {mult}; {len(written)} files written to {out_dir}/")
     if not result.success:
         print(f"wingbeat: no sensitivities: {result.message}", file=sys.stderr)
         raise typer.Exit(code=1)

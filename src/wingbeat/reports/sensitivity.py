@@ -9,11 +9,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import FormatStrFormatter
 
 from wingbeat.quantities import annotate, quantity, variable
 from wingbeat.reports import style
 
-__all__ = ["datasets", "figures", "rows", "summary"]
+__all__ = ["datasets", "figures", "key_legend", "rows", "summary"]
 
 
 def _display(name: str, si_unit: str):
@@ -67,13 +68,14 @@ def summary(result) -> dict:
 
 def rows(result) -> tuple[list[str], list[list[str]]]:
     """(header, rows) of the table the CLI prints: metric, value [unit], then per key
-    ∂log M/∂log p (``ift / differences`` when the check ran)."""
+    p1, p2, … its ∂log M/∂log p (``exact / differences`` when the check ran); the keys
+    are named under the table (:func:`key_legend`)."""
     diff = result.difference_log_sensitivity
-    header = ["metric", "value"] + [f"∂log M/∂log {k}" for k in result.keys]
+    header = ["metric", "value"] + [f"p{j + 1}" for j in range(len(result.keys))]
     out = []
     for i, name in enumerate(result.metrics):
         factor, unit, _ = _display(name, result.metric_units[i])
-        cells = [name, f"{result.value[i] * factor:.5g} {unit}".strip()]
+        cells = [str(name), f"{result.value[i] * factor:.5g} {unit}".strip()]
         for j in range(len(result.keys)):
             cell = _fmt(result.log_sensitivity[i, j])
             if diff is not None:
@@ -81,6 +83,13 @@ def rows(result) -> tuple[list[str], list[list[str]]]:
             cells.append(cell)
         out.append(cells)
     return header, out
+
+
+def key_legend(result) -> list[str]:
+    """One line per key under the table: ``p1 = transmission.crank_length = 0.35287 mm``."""
+    return [f"p{j + 1} = {k} = {v:.6g} {u}".rstrip()
+            for j, (k, v, u) in enumerate(zip(result.keys, result.key_values, result.key_units,
+                                              strict=True))]  # fmt: skip
 
 
 def _fmt(x) -> str:
@@ -94,11 +103,12 @@ def datasets(result) -> dict:
 
 @style.styled
 def figures(result) -> dict:
-    """``{"sensitivity": Figure}``: horizontal bars of ∂ log M / ∂ log p, one group per
-    metric and one colour per key (with the central differences as open markers when
-    they were computed); metrics whose value is 0 have no bar."""
+    """``{"sensitivity": Figure}``: horizontal bars of ∂ log M / ∂ log p on a symmetric-log
+    axis (linear within ±1), one group per metric and one colour per key (with the
+    central differences as open markers when they were computed); metrics whose value
+    is 0 have no bar."""
     n_m, n_k = len(result.metrics), len(result.keys)
-    height = min(9.0, 0.9 + 0.22 * n_m * max(n_k, 2))
+    height = min(9.0, 1.2 + 0.14 * n_m * max(n_k, 2))
     fig, ax = style.figure(style.ONE_COLUMN, height)
     bar = 0.8 / n_k
     y = np.arange(n_m)
@@ -115,9 +125,14 @@ def figures(result) -> dict:
         ax.text(0.02, 1 - (i + 0.5) / n_m, "no derivative (value 0, or a kink)",
                 transform=ax.transAxes, va="center", fontsize=7, color="0.35")  # fmt: skip
     ax.axvline(0.0, color="k", lw=0.6)
+    # linear within ±1, logarithmic beyond: a near-zero mean (large log-sensitivity)
+    # does not flatten every other bar
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
     ax.set_yticks(y, list(result.metrics))
     ax.invert_yaxis()
     ax.set_xlabel(quantity("log_sensitivity").label)
-    ax.set_title(f"{Path(result.source).name}: sensitivities at the design", loc="left")
+    ax.set_title(f"{Path(result.source).name}: sensitivities at the design "
+                 "(axis linear within ±1, logarithmic beyond)", loc="left")  # fmt: skip
     style.legend_below(ax, ncols=1)
     return {"sensitivity": fig}
