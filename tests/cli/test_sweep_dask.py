@@ -166,11 +166,12 @@ def test_bad_out_or_scheduler_exits_2_before_computing(tmp_path, case):
         assert out.read_text() == "my notes"
 
 
-def test_malformed_scheduler_address_is_one_design_error():
+def test_malformed_scheduler_address_is_one_design_error(tmp_path):
     """One line naming --scheduler, and dask's global configuration left as it was (a
     Client failing on a malformed address had set the scheduler to "dask.distributed",
     which broke every later to_netcdf in the process)."""
     import dask
+    from distributed import default_client
 
     from wingbeat.cli.main import _sweep_scheduler
     from wingbeat.errors import DesignError
@@ -181,3 +182,9 @@ def test_malformed_scheduler_address_is_one_design_error():
             _sweep_scheduler(address)
         assert "\n" not in str(err.value)
         assert dask.config.get("scheduler", None) == before
+        # while the error (and through it the failed Client) is alive, that Client is
+        # not the process's default: as the default, it made a later to_netcdf take a
+        # distributed lock at the bad address (a CI run failed so, in test_readme)
+        with pytest.raises(ValueError, match="No clients found"):
+            default_client()
+        xr.Dataset({"a": ("x", np.arange(3.0))}).to_netcdf(tmp_path / f"{len(address)}.nc")

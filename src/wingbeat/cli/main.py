@@ -391,7 +391,11 @@ def _sweep_scheduler(address: str):
 
     saved = copy.deepcopy(dask.config.config)
     try:
-        return Client(address, timeout=_SCHEDULER_TIMEOUT)
+        # not the process's default client: the sweep submits to it explicitly, and a
+        # Client that fails to connect must not stay behind as the current one (xarray
+        # then takes a distributed lock for every netCDF write in the process, and the
+        # write fails trying to reach the bad address: a CI run did, in test_readme)
+        return Client(address, timeout=_SCHEDULER_TIMEOUT, set_as_default=False)
     except Exception as exc:  # malformed (ValueError, TypeError) or unreachable (OSError)
         # a Client that fails to start on a malformed address has already set dask's
         # global scheduler to it; later dask work in this process would then fail
