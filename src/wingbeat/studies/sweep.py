@@ -582,7 +582,7 @@ def _compute(design, spec, out, parts, info, source, client, progress, stop_afte
             client.submit(evaluate_chunk, design, spec, *c, y_start=y_start, pure=False): c
             for c in todo
         }
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):  # not a default client
             c = futures[fut]
             store(c, fut.result())
             new += 1
