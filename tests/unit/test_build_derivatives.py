@@ -23,7 +23,7 @@ from wingbeat.cases import CASES
 from wingbeat.concrete import concrete, is_traced, passing, real_scalar
 from wingbeat.design.load import validate
 from wingbeat.design.values import apply_values
-from wingbeat.studies.sensitivity import _key_table, _tangent, differentiable_keys
+from wingbeat.studies.sensitivity import _key_table, _raw, _tangent, differentiable_keys
 from wingbeat.units import split_quantity
 
 KEYS = {
@@ -72,13 +72,6 @@ def test_build_derivative_equals_differences_of_the_build(case, key):
         assert np.max(np.abs(t - d)) <= 1e-6 * scale, (key, t, d)
         moved += bool(np.any(t != 0))
     assert moved >= 1  # the key reaches the system
-
-
-def _raw(data, key):
-    cur = data
-    for p in key.split("."):
-        cur = cur[p]
-    return cur
 
 
 def test_differentiable_keys_of_drag_parity_name_what_the_tests_check():
