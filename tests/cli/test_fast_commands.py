@@ -27,7 +27,8 @@ print("JAX-IMPORTED" if "jax" in sys.modules else "NO-JAX", code, file=sys.stder
     ("args", "code"),
     [(["--help"], 0), (["cases"], 0), (["check", "no-such-file.toml"], 2),
      (["check", "bad.toml"], 2), (["run", "no-such-file.toml"], 2),
-     (["calibrate", "no-such-case"], 2),
+     (["calibrate", "no-such-case"], 2), (["optimize", "no-such-file.toml"], 2),
+     (["optimize", "hybrid-actuator"], 2),
      (["sweep", "no-such-file.toml", "--vary", "drive.frequency=1 Hz:2 Hz:2", "--out", "x.nc"], 2)],
 )  # fmt: skip
 def test_command_answers_without_importing_jax(tmp_path, args, code):

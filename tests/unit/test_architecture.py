@@ -26,6 +26,7 @@ LAYERS = {
     "units": 0,
     "quantities": 0,
     "toml_file": 0,
+    "problem_file": 0,
     "geometry": 1,
     "aero": 1,
     "mechanisms": 1,

@@ -29,6 +29,13 @@ class Case:
         return Path(str(resources.files("wingbeat.cases") / f"{self.name.replace('-', '_')}.toml"))
 
     @property
+    def optimize_path(self) -> Path | None:
+        """Path of the bundled optimisation problem (``wingbeat optimize NAME``), or None."""
+        path = Path(str(resources.files("wingbeat.cases") /
+                        f"{self.name.replace('-', '_')}_optimize.toml"))  # fmt: skip
+        return path if path.exists() else None
+
+    @property
     def reference(self) -> Reference:
         """The paper the case reproduces."""
         return REFERENCES[self.name]

@@ -1,5 +1,5 @@
 """The ``wingbeat`` command line: ``cases``, ``check``, ``run``, ``calibrate``, ``sweep``,
-``sensitivity`` and ``plot``.
+``sensitivity``, ``optimize`` and ``plot``.
 
 One error boundary (:func:`main`):
 
@@ -602,6 +602,90 @@ def sensitivity_cmd(
         _out.print(f"largest Floquet multiplier {mult}; {len(written)} files written to {out_dir}/")
     if not result.success:
         print(f"wingbeat: no sensitivities: {result.message}", file=sys.stderr)
+        raise typer.Exit(code=1)
+
+
+@app.command("optimize")
+def optimize_cmd(
+    problem: Annotated[
+        str,
+        typer.Argument(
+            help="Optimisation problem file (TOML), or a bundled case that has one (drag-parity)."
+        ),
+    ],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default ./wingbeat-out/NAME-optimize/)."),
+    ] = None,
+    as_json: _JsonOption = False,
+    quiet: _QuietOption = False,
+    verbose: _VerboseOption = False,
+) -> None:
+    """Optimise design keys for an objective over cycle metrics under constraints, on exact
+    gradients of the steady state (SLSQP or trust-constr): a start/optimum table, the
+    optimised design file, optimization.nc, optimization.png/pdf and summary.json."""
+    try:
+        level = _verbosity(quiet, verbose)
+        from wingbeat.cases import CASES
+
+        case = CASES.get(problem)
+        if case is not None:
+            path = case.optimize_path
+            if path is None:
+                with_one = [c for c in CASES if CASES[c].optimize_path is not None]
+                raise DesignFileError(f"{problem}: this case has no bundled optimisation "
+                                      f"problem (cases with one: {', '.join(with_one)}); "
+                                      "give a problem file")  # fmt: skip
+        else:
+            path = Path(problem)
+        from wingbeat.problem_file import load_problem
+
+        named = {n: c.design_path for n, c in CASES.items()}
+        table, design, design_source, text = load_problem(path, named)  # before JAX loads
+        name = case.name if case is not None else path.stem
+        out_dir = out if out is not None else Path("wingbeat-out") / f"{name}-optimize"
+        _check_output_folder(out_dir, "--out")
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    _enable_compilation_cache()
+    from wingbeat.reports import optimize as report
+    from wingbeat.reports.io import write_outputs
+    from wingbeat.studies.optimize import optimize, prepare_optimization
+
+    try:  # every refusal before anything is computed or printed
+        prob = prepare_optimization(table, design, source=str(path),
+                                    design_source=design_source, design_text=text)  # fmt: skip
+    except WingbeatError as exc:
+        raise _fail(exc) from None
+    try:
+        with _status("optimising…", level) as status:
+            result = optimize(prob, progress=lambda m: status.update(f"{name}: {m}…"))
+            status.update(f"{name}: writing {out_dir}…")
+            summary = report.summary(result)
+            design_name = Path(design_source).stem + "-optimized.toml"
+            written = write_outputs(out_dir, summary, report.datasets(result),
+                                    report.figures(result),
+                                    {design_name: result.optimized_design})  # fmt: skip
+    except WingbeatError as exc:  # an infeasible start: found by the first solve
+        raise _fail(exc) from None
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        header, rows = report.rows(result)
+        t = Table(title=f"wingbeat optimize · {name} ({result.method}, {result.iterations} "
+                  f"iterations, {result.evaluations} steady states)", box=None)  # fmt: skip
+        for i, h in enumerate(header):
+            t.add_column(h, justify="left" if i == 0 else "right", no_wrap=i == 0)
+        for r in rows:
+            t.add_row(*r)
+        _out.print(t)
+        for line in report.legend(result):
+            _out.print(line)
+        _out.print(f"KKT residual {result.kkt_residual:.2g}; compiled in "
+                   f"{result.compile_seconds:.0f} s, {result.elapsed:.0f} s in all; "
+                   f"{len(written)} files written to {out_dir}/ (the design: {design_name})")  # fmt: skip
+    if not result.success:
+        print(f"wingbeat: no optimum: {result.message}", file=sys.stderr)
         raise typer.Exit(code=1)
 
 

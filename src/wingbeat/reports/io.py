@@ -20,10 +20,12 @@ from wingbeat.reports import style
 
 
 def write_outputs(
-    out_dir: str | Path, summary: dict, datasets: dict[str, xr.Dataset], figures: dict
-) -> list[Path]:
+    out_dir: str | Path, summary: dict, datasets: dict[str, xr.Dataset], figures: dict,
+    texts: dict[str, str] | None = None,
+) -> list[Path]:  # fmt: skip
     """Write ``summary.json``, ``<name>.nc``, ``<name>.png`` and ``<name>.pdf`` into
-    ``out_dir`` (each figure as PNG and as vector PDF, :func:`wingbeat.reports.style.save`).
+    ``out_dir`` (each figure as PNG and as vector PDF, :func:`wingbeat.reports.style.save`),
+    and each of ``texts`` (file name -> text, e.g. a design file) as it is.
 
     Returns the list of written paths. Existing files of the same names are replaced.
     """
@@ -34,6 +36,8 @@ def write_outputs(
         (staging / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         for name, ds in datasets.items():
             ds.to_netcdf(staging / f"{name}.nc", engine="h5netcdf")
+        for name, text in (texts or {}).items():
+            (staging / name).write_text(text)
         for name, fig in figures.items():
             style.save(fig, staging / name)
             if "matplotlib.pyplot" in sys.modules:  # a figure made with pyplot is let go
