@@ -97,9 +97,14 @@ BAD = {
         ),
         r"variables\.wings\.left\.q_span: its value is refused while differentiating the build",
     ),
-    "autonomous_design": (
+    "prescribed_stroke_design": (
+        _edit('design = "drag-parity"', 'design = "tec-free-play"'),
+        r"optimize\.design: sensitivities need a periodically forced design or a crank drive",
+    ),
+    "metric_of_another_structure": (
         _edit('design = "drag-parity"', 'design = "apparatus"'),
-        r"optimize\.design: sensitivities need a periodically forced design",
+        r"objective\.maximize\[0\]: is not a cycle metric of this design \(got "
+        r"'mean_lift_left'; one of frequency, max_motor_torque, max_motor_speed, stroke_pp\)",
     ),
     "missing_design": (
         _edit('design = "drag-parity"', 'design = "nowhere.toml"'),
@@ -134,7 +139,7 @@ def test_a_case_without_a_problem_is_refused(tmp_path):
     out = tmp_path / "out"
     proc = run_cli(["optimize", "hybrid-actuator", "--out", out], tmp_path)
     _check_refused(proc, r"hybrid-actuator: this case has no bundled optimisation problem "
-                   r"\(cases with one: drag-parity\)", out, tmp_path)  # fmt: skip
+                   r"\(cases with one: apparatus, drag-parity\)", out, tmp_path)  # fmt: skip
 
 
 def test_infeasible_start_by_a_constraint_is_refused_after_the_first_solve(tmp_path, monkeypatch):

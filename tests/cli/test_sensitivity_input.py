@@ -38,9 +38,10 @@ BAD = {
         r"--metric: is not a cycle metric of this design \(got 'lift'; one of "
         r"stroke_pp_left/right, rotation_amp_left/right, .*mean_actuator_power\)",
     ),
-    "autonomous": (
-        ["apparatus", "--wrt", "drive.voltage"],
-        r"drive\.type: sensitivities need a periodically forced design.*\(got 'dc-supply'",
+    "prescribed_stroke": (
+        ["tec-free-play", "--wrt", "drive.frequency"],
+        r"drive\.type: sensitivities need a periodically forced design or a crank drive.*"
+        r"\(got 'prescribed-stroke'",
     ),
     "not_differentiable": (
         ["drag-parity", "--wrt", "wings.left.q_span"],

@@ -122,7 +122,9 @@ def test_optimum_and_multipliers_match_the_closed_form(design, method, monkeypat
     assert written["drive"]["frequency"] == f"{res.optimum[1]:.6g} Hz"
     assert written["wings"]["rotation"]["hinge_stiffness"] == f"{res.optimum[0]:.6g} uN*m/rad"
     assert written["actuator"] == data["actuator"]
-    assert res.optimized_design.splitlines()[0].startswith("# Optimised by `wingbeat optimize")
+    assert res.optimized_design.splitlines()[0].startswith(
+        "# Optimised by `wingbeat optimize` (problem.toml): maximize"
+    )
     ds = res.to_xarray()
     assert ds["objective"].shape == (len(res.path_objective),)
     assert float(ds.attrs["gain"]) == pytest.approx(res.gain)
@@ -169,3 +171,28 @@ def test_a_failed_solve_ends_the_search_with_its_reason(design, monkeypatch):
     assert "steady state failed at wings.rotation.hinge_stiffness = " in res.message
     assert "Newton did not converge" in res.message
     assert res.evaluations == 2 and res.path_values.shape[0] >= 1
+
+
+def test_the_apparatus_problem_design_is_the_case_with_its_ratio():
+    """apparatus_ratio.toml (the design of the bundled apparatus problem) is apparatus.toml
+    with the gear train written as its ratio and without the studies: nothing else may
+    drift apart."""
+    from importlib.resources import files
+
+    from wingbeat.design.load import validate
+
+    folder = files("wingbeat.cases")
+    case = tomllib.loads(folder.joinpath("apparatus.toml").read_text())
+    ratio = tomllib.loads(folder.joinpath("apparatus_ratio.toml").read_text())
+    train = case["actuator"].pop("gear_train")
+    assert (
+        ratio["actuator"].pop("gear_ratio")
+        == validate(
+            {**case, "actuator": {**case["actuator"], "gear_train": train}}
+        ).design.actuator.ratio()
+    )
+    case.pop("studies")
+    case["notes"].pop("gear_topology")
+    assert ratio.pop("meta")["name"] == "apparatus-ratio"
+    case.pop("meta")
+    assert ratio == case

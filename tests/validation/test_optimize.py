@@ -114,3 +114,37 @@ def test_the_optimum_meets_the_kkt_conditions(optimized):
     # without the active constraints the gradient would not vanish: they matter
     free, _ = kkt_residual(grad_f, dg, np.zeros(3, dtype=bool), at_bound)
     assert free > 10 * resid
+
+
+def test_the_apparatus_gear_ratio_reaches_10_hz_at_the_lowest_torque(tmp_path):
+    """``wingbeat optimize apparatus``: minimise the peak motor torque over the gear ratio
+    and the crank radius with f ≥ 10 Hz and the stroke kept. Both constraints bind (two
+    variables, two active constraints: a vertex, so the KKT multipliers are exact). The
+    frequency is speed-limited (f ∝ 1/N_g within 1 % near the design, section 32's
+    log-sensitivity −0.996), so the ratio that gives exactly 10 Hz is about
+    18 × 10.857/10 = 19.54; checked here independently by solving the written design
+    again: 10 Hz to 1e-6 and the stroke at ±30°."""
+    import math
+
+    from wingbeat.studies.sensitivity import design_sensitivities
+
+    out = tmp_path / "out"
+    proc = run_cli(["optimize", "apparatus", "--out", out, "-q"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    ratio, radius = (k["optimum"] for k in summary["keys"])
+    assert ratio == pytest.approx(18 * 10.857 / 10, rel=5e-3)
+    assert radius == pytest.approx(1.0, rel=1e-6)  # cm: the stroke floor holds it
+    assert [c["active"] for c in summary["constraints"]] == [True, True]
+    assert all(c["multiplier"] > 0 for c in summary["constraints"])
+    assert summary["gain"] < 1.0  # a lower torque than N_g = 18's
+    data = tomllib.loads((out / "apparatus_ratio-optimized.toml").read_text())
+    assert data["actuator"]["gear_ratio"] == pytest.approx(ratio, rel=1e-5)
+    res = design_sensitivities(data, ["actuator.gear_ratio"], ("frequency", "stroke_pp",
+                                                               "max_motor_torque"))  # fmt: skip
+    assert res.success, res.message
+    assert res.value[0] == pytest.approx(10.0, rel=1e-5)  # the file rounds to 6 digits
+    assert res.value[1] == pytest.approx(math.radians(60.0), rel=1e-6)
+    assert res.value[2] * 1e3 == pytest.approx(summary["objective_optimum"], rel=1e-5)
+    # the torque falls with the ratio: only the frequency floor stops it
+    assert res.jacobian[2, 0] < 0 and res.jacobian[0, 0] < 0

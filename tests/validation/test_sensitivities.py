@@ -91,3 +91,36 @@ def test_files_reload_with_the_printed_numbers(hybrid_sensitivity):
     np.testing.assert_array_equal(ds["jacobian"].values, _table(summary, "derivative_si"))
     assert ds["jacobian"].attrs["units"] == "metric_unit / key_si_unit"
     assert ds["difference_log_sensitivity"].shape == (len(summary["metrics"]), len(KEYS))
+
+
+def test_crank_drive_sensitivities_equal_central_differences():
+    """The apparatus's autonomous crank orbit (the period is its own), with the gearbox as
+    a plain ratio (apparatus_ratio.toml): the return map's fixed point differentiated by
+    the implicit function theorem, against central differences of the full solve, per
+    entry to 1e-5 relative (measured at most 5.2e-6: the motor-speed peak's crank-radius
+    entry). Also pinned: the frequency is speed-limited (log-sensitivity −1 to the gear
+    ratio within 1 %, +1 to the voltage within 1 %) and the stroke depends on the crank
+    radius alone, with dΦ/dR = 2a/(a² + R²) (Φ = 2 atan(R/a): the paper's R/a = 1/√3 for
+    ±30°, the crank-slider with h0 = l0)."""
+    import math
+    import tomllib
+    from importlib.resources import files
+
+    from wingbeat.studies.sensitivity import design_sensitivities
+
+    data = tomllib.loads(files("wingbeat.cases").joinpath("apparatus_ratio.toml").read_text())
+    keys = ["actuator.gear_ratio", "transmission.crank_radius", "drive.voltage"]
+    res = design_sensitivities(data, keys, (), check=True)
+    assert res.success, res.message
+    assert res.metrics == ("frequency", "max_motor_torque", "max_motor_speed", "stroke_pp")
+    exact, diff = res.jacobian, res.difference_jacobian
+    scale = np.max(np.abs(diff), axis=1, keepdims=True)
+    assert np.all(np.abs(exact - diff) <= 1e-5 * np.abs(diff) + 1e-9 * scale), (exact, diff)
+    assert res.value[0] == pytest.approx(10.857, abs=5e-3)  # the case file's 10.87 Hz note
+    log = res.log_sensitivity
+    assert log[0, 0] == pytest.approx(-1.0, abs=0.01) and log[0, 2] == pytest.approx(1.0, abs=0.01)
+    a, r = 1.7320508076e-2, 1.0e-2
+    assert res.value[3] == pytest.approx(2 * math.atan(r / a), rel=1e-6)
+    assert exact[3, 1] == pytest.approx(2 * a / (a**2 + r**2), rel=1e-6)
+    assert exact[3, 0] == 0.0 and exact[3, 2] == 0.0
+    assert 0 < res.max_floquet_multiplier < 1

@@ -78,6 +78,7 @@ __all__ = [
     "MetricSensitivities",
     "metric_sensitivities",
     "orbit_samples",
+    "refined_peak",
     "steady_state_fixed_point",
 ]
 
@@ -564,3 +565,15 @@ def _singular(mults):
         f"M − I is singular: Floquet multiplier {near:.8g} within {np.min(dist):.1e} of 1 "
         "(the steady state is not isolated; it has no derivative in the parameters)"
     )
+
+
+def refined_peak(x):
+    """Largest value of a periodic sampled signal (give it without the repeated last
+    sample), refined by the parabola through the largest sample and its two neighbours
+    (traceable). The bare sampled maximum has a kink wherever two samples tie; the refined
+    one follows the signal's true extreme to the interpolation's accuracy."""
+    i = jnp.argmax(x)
+    n = x.shape[0]
+    a, b, c = x[(i - 1) % n], x[i], x[(i + 1) % n]
+    curv = 2.0 * b - a - c
+    return b + jnp.where(curv > 0, (a - c) ** 2 / (8.0 * jnp.where(curv > 0, curv, 1.0)), 0.0)

@@ -545,9 +545,9 @@ def sensitivity_cmd(
     quiet: _QuietOption = False,
     verbose: _VerboseOption = False,
 ) -> None:
-    """Exact sensitivities ∂log M/∂log p of a forced design's steady cycle metrics to
-    design keys (implicit function theorem): a table, sensitivity.nc, sensitivity.png/pdf
-    and summary.json."""
+    """Exact sensitivities ∂log M/∂log p of a forced design's (or a crank drive's) steady
+    cycle metrics to design keys (implicit function theorem): a table, sensitivity.nc,
+    sensitivity.png/pdf and summary.json."""
     from wingbeat.toml_file import read_toml
 
     try:
@@ -610,7 +610,7 @@ def optimize_cmd(
     problem: Annotated[
         str,
         typer.Argument(
-            help="Optimisation problem file (TOML), or a bundled case that has one (drag-parity)."
+            help="Optimisation problem file (TOML), or a bundled case that has one (apparatus, drag-parity)."
         ),
     ],
     out: Annotated[

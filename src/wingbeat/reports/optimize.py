@@ -116,30 +116,29 @@ def summary(result) -> dict:
 
 
 def rows(result) -> tuple[list[str], list[list[str]]]:
-    """(header, rows) of the table the CLI prints: each key, the objective, each
-    constraint (c1, c2, …: :func:`legend`) and the Floquet modulus, at the start and at the
-    optimum, with the bounds or the activity."""
+    """(header, rows) of the table the CLI prints: each key (with its bounds; "at min" /
+    "at max" when the optimum is on one), the objective (with the gain), each constraint
+    (c1, c2, …: :func:`legend`; its KKT multiplier λ when active) and the Floquet modulus,
+    at the start and at the optimum."""
     num, den = _terms(result)
     f, unit = objective_display(result, num, den)
     out = []
     for k, u, lo, hi, s, o, b in zip(result.keys, result.key_units, result.lower,
                                      result.upper, result.start, result.optimum,
                                      result.bound_active, strict=True):  # fmt: skip
-        where = {-1: "at min", 1: "at max"}.get(int(b), "inside")
-        out.append([k, f"{s:.5g} {u}".strip(), f"{o:.5g} {u}".strip(),
-                    f"{lo:.4g}–{hi:.4g}, {where}"])  # fmt: skip
+        at = {-1: " (at min)", 1: " (at max)"}.get(int(b), "")
+        out.append([k, f"{s:.5g} {u}".strip(), f"{o:.5g} {u}".strip() + at, f"{lo:.4g}–{hi:.4g}"])
     out.append(["objective", f"{result.objective_start * f:.5g} {unit}",
                 f"{result.objective_optimum * f:.5g} {unit}", f"×{result.gain:.4f}"])  # fmt: skip
     for i in range(len(result.constraint_labels)):
         fc, uc = _c_display(result, i)
-        state = f"active, λ {result.multipliers[i]:.3g}" if result.constraint_active[i] else (
-            "inactive")  # fmt: skip
+        state = f"λ = {result.multipliers[i]:.3g}" if result.constraint_active[i] else "inactive"
         out.append([f"c{i + 1}", f"{result.constraint_start[i] * fc:.5g} {uc}",
                     f"{result.constraint_optimum[i] * fc:.5g} {uc}", state])  # fmt: skip
     out.append(["largest Floquet modulus", f"{result.floquet_start:.4f}",
                 f"{result.floquet_optimum:.4f}",
                 "stable" if result.floquet_optimum < 1 else "UNSTABLE"])  # fmt: skip
-    return ["", "start", "optimum", "bounds / state"], out
+    return ["", "start", "optimum", "bounds / λ"], out
 
 
 def legend(result) -> list[str]:

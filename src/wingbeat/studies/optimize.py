@@ -44,6 +44,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -704,6 +705,6 @@ def optimized_design(prob: OptimizationProblem, values, note: str = "") -> str:
     literals = {k: f'"{v:.6g} {u}"' if u else f"{v:.6g}"
                 for k, v, u in zip(prob.keys, values, prob.key_units, strict=True)}  # fmt: skip
     text = set_values(prob.design_text, literals) if prob.design_text else ""
-    head = (f"# Optimised by `wingbeat optimize {prob.source}`: {prob.objective_label} over "
+    head = (f"# Optimised by `wingbeat optimize` ({Path(prob.source).name}): {prob.objective_label} over "
             f"{', '.join(prob.keys)}" + (f"; {note}" if note else "") + "\n")  # fmt: skip
     return head + text

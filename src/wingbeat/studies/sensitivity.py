@@ -318,22 +318,26 @@ def _key_table(resolved, data: dict, keys: Sequence[str]):
 # ----------------------------------------------------------------------------------------
 def sensitivity_metrics(resolved) -> dict[str, str]:
     """The cycle metrics :func:`design_sensitivities` differentiates for this design,
-    name -> SI unit (the sweep's metrics, without the Floquet multiplier). DesignError
-    if the design is not a forced one."""
+    name -> SI unit: for a forced design the sweep's metrics without the Floquet
+    multiplier; for a crank drive (an autonomous orbit whose period is its own) the
+    frequency and the motor torque and speed peaks
+    (:data:`wingbeat.analysis.crank_sensitivity.CRANK_METRICS`). DesignError for any
+    other autonomous design and for a prescribed stroke."""
     from wingbeat.studies.crank_drive import is_crank_drive
     from wingbeat.studies.vehicle import sweep_point
 
     drive = resolved.design.drive
-    if (
-        getattr(drive, "prescribes_stroke", False)
-        or is_crank_drive(resolved.system)
-        or (resolved.system.autonomous)
-    ):
+    if is_crank_drive(resolved.system):
+        from wingbeat.analysis.crank_sensitivity import CRANK_METRICS
+
+        return dict(CRANK_METRICS)
+    if getattr(drive, "prescribes_stroke", False) or resolved.system.autonomous:
         raise DesignError(
             "drive.type", drive.type,
-            "sensitivities need a periodically forced design; this one's period is set by "
-            "its own motion (an autonomous orbit) or its stroke is prescribed, and their "
-            "derivatives are not implemented yet", 'a "sinusoid" or "spar-sinusoids" drive',
+            "sensitivities need a periodically forced design or a crank drive; this one's "
+            "stroke is prescribed or its autonomous orbit is not a crank's, and their "
+            "derivatives are not implemented yet",
+            'a "sinusoid" or "spar-sinusoids" drive, or a "dc-supply" crank drive',
         )  # fmt: skip
     units = sweep_point(resolved).units
     return {k: u for k, u in units.items() if k != "max_floquet_multiplier"}
@@ -372,13 +376,9 @@ def _metric_vector(sweep_metrics: Callable, names: tuple[str, ...]) -> Callable:
 def _peak(x):
     """Largest value of a periodic sampled signal (last sample excluded), refined by the
     parabola through the largest sample and its neighbours (traceable)."""
-    import jax.numpy as jnp
+    from wingbeat.analysis.sensitivity import refined_peak
 
-    i = jnp.argmax(x)
-    n = x.shape[0]
-    a, b, c = x[(i - 1) % n], x[i], x[(i + 1) % n]
-    curv = 2.0 * b - a - c
-    return b + jnp.where(curv > 0, (a - c) ** 2 / (8.0 * jnp.where(curv > 0, curv, 1.0)), 0.0)
+    return refined_peak(x)
 
 
 # ----------------------------------------------------------------------------------------
@@ -543,6 +543,15 @@ def design_sensitivities(
     resolved = prob.resolved
     solver = resolved.design.solver
     base = arrays_as_leaves(resolved.system)
+    from wingbeat.studies.crank_drive import is_crank_drive
+
+    if is_crank_drive(resolved.system):
+        from wingbeat.design.vehicle import build_system
+
+        # the general system, whose structure the build's tangents have (the written-out
+        # CrankDrive of `wingbeat run` has the same equations, other leaves)
+        general = arrays_as_leaves(build_system(resolved.design))
+        return _crank_sensitivities(prob, general, check, difference_step, say, t0)
     metric = _metric_vector(sweep_point(resolved).metrics, prob.metrics)
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
     say("steady state and its derivatives (compiling: a few minutes the first time)")
@@ -604,3 +613,66 @@ def _differences(data, keys, values, units, metric, n_k, source, h, say):
             out.append(np.asarray(m, dtype=float))
         cols.append((out[0] - out[1]) / (2.0 * to_si(step, unit)[0]) if len(out) == 2 else None)
     return np.stack([c if c is not None else np.full(n_k, np.nan) for c in cols], axis=1)
+
+
+def _crank_sensitivities(prob, base, check, h, say, t0) -> DesignSensitivities:
+    """:func:`design_sensitivities` of a crank drive: the crank-angle return map's fixed
+    point differentiated by the implicit function theorem
+    (:func:`wingbeat.analysis.crank_sensitivity.crank_orbit_sensitivities`)."""
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.crank_sensitivity import CRANK_METRICS, crank_orbit_sensitivities
+
+    say("steady orbit and its derivatives (compiling: a minute or two the first time)")
+    expansion = _Expansion(base, prob.tangents, prob.p0)
+    value, jac, mult, ok = crank_orbit_sensitivities(expansion, jnp.asarray(prob.p0),
+                                                     expansion.data())  # fmt: skip
+    rows = [list(CRANK_METRICS).index(m) for m in prob.metrics]
+    value = np.asarray(value, dtype=float)[rows]
+    jac = np.asarray(jac, dtype=float)[rows]
+    ok = bool(ok)
+    diff = None
+    if check and ok:
+        diff = _crank_differences(prob, rows, h, say)
+    freq = float(np.asarray(value)[prob.metrics.index("frequency")]) if (
+        "frequency" in prob.metrics) else float("nan")  # fmt: skip
+    return DesignSensitivities(
+        source=prob.source, keys=prob.keys, key_units=prob.key_units,
+        key_values=prob.key_values, si_units=prob.si_units, metrics=prob.metrics,
+        metric_units=prob.metric_units, value=value if ok else np.full(len(rows), np.nan),
+        jacobian=jac if ok else np.full(jac.shape, np.nan),
+        log_sensitivity=_log(jac, value, prob.p0), difference_jacobian=diff,
+        difference_step=float(h), max_floquet_multiplier=abs(float(mult)) if ok else np.nan,
+        period=1.0 / freq if ok and freq > 0 else float("nan"),
+        elapsed=time.perf_counter() - t0, success=ok,
+        message=CONVERGED if ok else "no steady crank orbit (Newton on the crank-angle "
+        "return map failed, or the crank stalls)",
+    )  # fmt: skip
+
+
+def _crank_differences(prob, rows, h, say):
+    """Central differences of a crank drive's orbit metrics: each key written into the
+    file's table at p₀ (1 ± h), validated, built and solved again (the primal
+    :func:`~wingbeat.analysis.crank_sensitivity.crank_orbit_metrics`)."""
+    from wingbeat.analysis.crank_sensitivity import crank_orbit_metrics
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.design.load import validate
+    from wingbeat.design.vehicle import build_system
+    from wingbeat.units import to_si
+
+    cols = []
+    for k, (key, v, unit) in enumerate(zip(prob.keys, prob.key_values, prob.key_units,
+                                           strict=True)):  # fmt: skip
+        step = h * abs(v) if v != 0 else h
+        out = []
+        for j, sign in enumerate((1.0, -1.0)):
+            say(f"central differences: {key} {'+' if sign > 0 else '−'} h "
+                f"(solve {2 * k + j + 1} of {2 * len(prob.keys)})")  # fmt: skip
+            point = validate(apply_values(prob.data, [key], [v + sign * step], [unit]),
+                             prob.source)  # fmt: skip
+            value, _, ok = crank_orbit_metrics(arrays_as_leaves(build_system(point.design)))
+            if not bool(ok):
+                break
+            out.append(np.asarray(value, dtype=float)[rows])
+        cols.append((out[0] - out[1]) / (2.0 * to_si(step, unit)[0]) if len(out) == 2 else None)
+    return np.stack([c if c is not None else np.full(len(rows), np.nan) for c in cols], axis=1)
