@@ -656,7 +656,12 @@ def optimize(
         ok, message = False, str(err)
         z_opt = (path[-1].values - p.lower) / span
         n_it = len(path) - 1
-    best = at(z_opt) if ok else path[-1]
+    best = path[-1]
+    if ok:
+        try:  # the result is an evaluated point (cached); a clipped one may be new
+            best = at(z_opt)
+        except _Failed as err:
+            ok, message = False, str(err)
     if not path or not np.array_equal(path[-1].values, best.values):
         path.append(best)
     g_best = g_of(best)
@@ -678,7 +683,8 @@ def optimize(
         source=p.source, design_source=p.design_source, keys=p.keys, key_units=p.key_units,
         lower=p.lower, upper=p.upper, start=p.start, optimum=best.values,
         objective_label=p.objective_label, objective_unit=p.objective_unit,
-        numerator=p.numerator, denominator=p.denominator, objective_start=first.objective, objective_optimum=best.objective,
+        numerator=p.numerator, denominator=p.denominator, objective_start=first.objective,
+        objective_optimum=best.objective,
         gain=best.objective / first.objective if first.objective else math.nan,
         constraint_keys=tuple(c.key for c in p.constraints), constraint_labels=labels,
         constraint_metrics=tuple(c.metrics for c in p.constraints),
