@@ -71,6 +71,23 @@ def hybrid_grid_sweep(tmp_path_factory):
     return run_sweep(design, spec, out), out
 
 
+def assert_refused(proc, pattern, out, folder, keep=()) -> None:
+    """A CLI refusal of bad input: exit 2, one line on stderr that starts with
+    ``wingbeat: error:`` and matches ``pattern``, no traceback, nothing on stdout, the
+    output ``out`` not made and ``folder`` holding only the files ``keep``."""
+    import re
+
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("wingbeat: error: "), lines[0]
+    assert re.search(pattern, lines[0]), lines[0]
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+    assert not out.exists()
+    assert sorted(p.name for p in folder.iterdir()) == sorted(keep)
+
+
 def run_cli(args, cwd) -> subprocess.CompletedProcess:
     """``wingbeat ARGS`` run by the CLI's ``main()`` in this process, in folder ``cwd``:
     the console script's error boundary without a Python + JAX start per call (tests of

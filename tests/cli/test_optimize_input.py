@@ -10,13 +10,12 @@ refusal path, not the physics.
 
 from __future__ import annotations
 
-import re
 import tomllib
 
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import assert_refused, run_cli
 
 GOOD = """
 [optimize]
@@ -113,18 +112,6 @@ BAD = {
 }
 
 
-def _check_refused(proc, pattern, out, tmp_path, keep=()):
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("wingbeat: error: "), lines[0]
-    assert re.search(pattern, lines[0]), lines[0]
-    assert "Traceback" not in proc.stderr
-    assert proc.stdout == ""
-    assert not out.exists()
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(keep)
-
-
 @pytest.mark.parametrize("name", sorted(BAD))
 def test_bad_problem_exits_2_with_one_line(tmp_path, name):
     text, pattern = BAD[name]
@@ -132,13 +119,13 @@ def test_bad_problem_exits_2_with_one_line(tmp_path, name):
     (tmp_path / "problem.toml").write_text(text)
     out = tmp_path / "out"
     proc = run_cli(["optimize", "problem.toml", "--out", out], tmp_path)
-    _check_refused(proc, pattern, out, tmp_path, keep=["problem.toml"])
+    assert_refused(proc, pattern, out, tmp_path, keep=["problem.toml"])
 
 
 def test_a_case_without_a_problem_is_refused(tmp_path):
     out = tmp_path / "out"
     proc = run_cli(["optimize", "hybrid-actuator", "--out", out], tmp_path)
-    _check_refused(proc, r"hybrid-actuator: this case has no bundled optimisation problem "
+    assert_refused(proc, r"hybrid-actuator: this case has no bundled optimisation problem "
                    r"\(cases with one: apparatus, drag-parity\)", out, tmp_path)  # fmt: skip
 
 
@@ -165,6 +152,6 @@ def test_infeasible_start_by_a_constraint_is_refused_after_the_first_solve(tmp_p
     (tmp_path / "problem.toml").write_text(_edit('max = "120 deg"', 'max = "90 deg"'))
     out = tmp_path / "out"
     proc = run_cli(["optimize", "problem.toml", "--out", out, "-q"], tmp_path)
-    _check_refused(proc, r"constraints\[0\]\.max: is violated at the starting design \(the sum "
+    assert_refused(proc, r"constraints\[0\]\.max: is violated at the starting design \(the sum "
                    r"is 1\.745\d* rad\): an infeasible start \(got '90 deg'", out, tmp_path,
                    keep=["problem.toml"])  # fmt: skip

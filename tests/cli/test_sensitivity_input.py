@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from conftest import run_cli
+from conftest import assert_refused, run_cli
 
 BAD = {
     "no_key": (["drag-parity"], r"--wrt: give at least one design key"),
@@ -56,15 +56,7 @@ def test_bad_sensitivity_input_exits_2_with_one_line(tmp_path, name):
     args, pattern = BAD[name]
     out = tmp_path / "out"
     proc = run_cli(["sensitivity", *args, "--out", out], tmp_path)
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert lines[0].startswith("wingbeat: error: "), lines[0]
-    assert re.search(pattern, lines[0]), lines[0]
-    assert "Traceback" not in proc.stderr
-    assert proc.stdout == ""
-    assert not out.exists()
-    assert list(tmp_path.iterdir()) == []
+    assert_refused(proc, pattern, out, tmp_path)
 
 
 def test_an_output_path_that_is_a_file_is_refused_first(tmp_path):

@@ -103,12 +103,12 @@ def test_concrete_helpers_on_numbers_and_jvp_tracers():
 
 
 def test_refined_peak_follows_a_sampled_sinusoid_smoothly():
-    """The extremes of the sensitivity metrics (``_peak``): on x = sin(2π s + θ) sampled
+    """The extremes of the sensitivity metrics (``refined_peak``): on x = sin(2π s + θ) sampled
     at 200 points per period, the parabola-refined maximum is within 2.3e-8 of 1 for
     every phase (asserted: 1e-6), where the bare sampled maximum is off by up to
     1 − cos(π/200) = 1.2e-4 and jumps when the largest sample moves on; its derivative in
     θ stays within 2.1e-6 of the true 0 (asserted: 2e-5)."""
-    from wingbeat.studies.sensitivity import _peak
+    from wingbeat.analysis.sensitivity import refined_peak as _peak
 
     s = jnp.arange(200) / 200.0
 

@@ -10,35 +10,27 @@ from pathlib import Path
 
 import numpy as np
 
-from wingbeat.quantities import annotate, variable
+from wingbeat.quantities import annotate
 from wingbeat.reports import style
+from wingbeat.reports.sensitivity import _display
 
 __all__ = ["datasets", "figures", "legend", "objective_display", "rows", "summary"]
 
 
 def _unit_display(si_unit: str, names) -> tuple[float, str]:
-    """(factor SI -> display, display unit) of a sum of metrics ``names``."""
-    q = variable(names[0])
-    if q is None or q.si_unit != si_unit:
-        return 1.0, si_unit
-    return q.factor, q.unit
+    """(factor SI -> display, display unit) of a sum of metrics ``names`` in ``si_unit``."""
+    factor, unit, _ = _display(names[0], si_unit)
+    return factor, unit
 
 
-def objective_display(result, numerator, denominator) -> tuple[float, str]:
+def objective_display(result) -> tuple[float, str]:
     """(factor SI -> display, display unit) of the objective: a sum of metrics, or a ratio
     of two sums (e.g. mN/mW for lift per power)."""
-    from wingbeat.quantities import variable as q
-
-    f_num, u_num = _unit_display(_si(q, numerator[0]), numerator)
-    if not denominator:
+    f_num, u_num = _unit_display(result.numerator_unit, result.numerator)
+    if not result.denominator:
         return f_num, u_num
-    f_den, u_den = _unit_display(_si(q, denominator[0]), denominator)
+    f_den, u_den = _unit_display(result.denominator_unit, result.denominator)
     return f_num / f_den, f"{u_num}/{u_den}"
-
-
-def _si(lookup, name: str) -> str:
-    v = lookup(name)
-    return v.si_unit if v is not None else ""
 
 
 def _num(x) -> float | None:
@@ -50,16 +42,11 @@ def _c_display(result, i) -> tuple[float, str]:
     return _unit_display(result.constraint_units[i], result.constraint_metrics[i])
 
 
-def _terms(result):
-    return result.numerator, result.denominator
-
-
 def summary(result) -> dict:
     """JSON-ready summary: the objective at the start and the optimum (display unit) and
     the gain, each key's bounds, start and optimum (design units), each constraint's
     bound, values and activity, the KKT residual, the Floquet moduli and the path."""
-    num, den = _terms(result)
-    f, unit = objective_display(result, num, den)
+    f, unit = objective_display(result)
     constraints = []
     for i, key in enumerate(result.constraint_keys):
         fc, uc = _c_display(result, i)
@@ -120,8 +107,7 @@ def rows(result) -> tuple[list[str], list[list[str]]]:
     "at max" when the optimum is on one), the objective (with the gain), each constraint
     (c1, c2, …: :func:`legend`; its KKT multiplier λ when active) and the Floquet modulus,
     at the start and at the optimum."""
-    num, den = _terms(result)
-    f, unit = objective_display(result, num, den)
+    f, unit = objective_display(result)
     out = []
     for k, u, lo, hi, s, o, b in zip(result.keys, result.key_units, result.lower,
                                      result.upper, result.start, result.optimum,

@@ -141,7 +141,8 @@ class Constraint:
 @dataclass(frozen=True)
 class OptimizationProblem:
     """A checked optimisation problem (:func:`prepare_optimization`). Bounds and the start
-    are in the design file's units of each key (``key_units``) and in SI (``*_si``)."""
+    are in the design file's units of each key (``key_units``), the bounds also in SI
+    (``*_si``)."""
 
     source: str
     design_source: str
@@ -153,13 +154,13 @@ class OptimizationProblem:
     start: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    start_si: np.ndarray
     lower_si: np.ndarray
     upper_si: np.ndarray
     sense: str
     numerator: tuple[str, ...]
     denominator: tuple[str, ...]
-    objective_unit: str
+    numerator_unit: str
+    denominator_unit: str
     constraints: tuple[Constraint, ...]
     metrics: tuple[str, ...]
     metric_units: tuple[str, ...]
@@ -178,8 +179,17 @@ class OptimizationProblem:
             num += f" / ({den})" if len(self.denominator) > 1 else f" / {den}"
         return f"{self.sense} {num}"
 
+    @property
+    def objective_unit(self) -> str:
+        """SI unit of the objective (``N / (W)`` for a lift per power)."""
+        return _ratio_unit(self.numerator_unit, self.denominator_unit)
 
-def _check_schema(problem: dict, source: str) -> _ProblemFile:
+
+def _ratio_unit(numerator_unit: str, denominator_unit: str) -> str:
+    return numerator_unit + (f" / ({denominator_unit})" if denominator_unit else "")
+
+
+def _check_schema(problem: dict) -> _ProblemFile:
     from wingbeat.design.load import _first_error
 
     try:
@@ -205,7 +215,7 @@ def prepare_optimization(
     from wingbeat.studies.sensitivity import prepare_sensitivities, sensitivity_metrics
     from wingbeat.units import convert, split_quantity, to_si
 
-    spec = _check_schema(problem, source)
+    spec = _check_schema(problem)
     keys = tuple(spec.variables)
     from wingbeat.design.load import validate
 
@@ -239,7 +249,6 @@ def prepare_optimization(
         if len(units) > 1:
             raise DesignError(where, list(names), "adds metrics of different units",
                               "metrics of one unit (e.g. the two wings' lifts)")  # fmt: skip
-    unit = available[numerator[0]] + (f" / ({available[denominator[0]]})" if denominator else "")
 
     constraints = []
     for i, c in enumerate(spec.constraints):
@@ -257,7 +266,8 @@ def prepare_optimization(
             v, u = split_quantity(raw, where)
             if m_unit and not u:
                 raise DesignError(where, raw, f"needs a unit (the metric is in {m_unit})",
-                                  f'e.g. "{v:g} {_example_unit(m_unit)}", or "start"')  # fmt: skip
+                                  f'e.g. "{v:g} {_display_unit(names[0], m_unit)}", or '
+                                  '"start"')  # fmt: skip
             bound = convert(v, u, m_unit, where)
         constraints.append(Constraint(where, names, side, float(bound), m_unit, str(raw)))
 
@@ -297,8 +307,10 @@ def prepare_optimization(
         source=source, design_source=design_source, design_text=design_text,
         design_data=design_data, keys=keys, key_units=sens.key_units, si_units=sens.si_units,
         start=np.asarray(sens.key_values, dtype=float), lower=lower, upper=upper,
-        start_si=np.asarray(sens.p0, dtype=float), lower_si=lower * si, upper_si=upper * si,
-        sense=sense, numerator=numerator, denominator=denominator, objective_unit=unit,
+        lower_si=lower * si, upper_si=upper * si,
+        sense=sense, numerator=numerator, denominator=denominator,
+        numerator_unit=available[numerator[0]],
+        denominator_unit=available[denominator[0]] if denominator else "",
         constraints=tuple(constraints), metrics=metrics,
         metric_units=tuple(available[m] for m in metrics), method=spec.optimize.method,
         max_iterations=spec.optimize.max_iterations, tolerance=spec.optimize.tolerance,
@@ -306,8 +318,12 @@ def prepare_optimization(
     )  # fmt: skip
 
 
-def _example_unit(si_unit: str) -> str:
-    return {"rad": "deg", "N": "mN", "W": "mW", "N m": "uN*m"}.get(si_unit, si_unit)
+def _display_unit(metric: str, si_unit: str) -> str:
+    """The registry's display unit of ``metric`` (its SI unit if it has none)."""
+    from wingbeat.quantities import variable
+
+    q = variable(metric)
+    return q.unit if q is not None and q.si_unit == si_unit else si_unit
 
 
 # ----------------------------------------------------------------------------------------
@@ -402,8 +418,9 @@ class Optimization(Status):
     source, design_source : the problem file and the design it optimises
     keys, key_units : the variables and the design-file unit of each
     lower, upper, start, optimum : (n_p,) bounds, starting and final values [key_units]
-    objective_label, objective_unit : what is optimised and its SI unit
+    objective_label : what is optimised (``objective_unit``: its SI unit)
     numerator, denominator : the metrics summed above and below the objective's line
+    numerator_unit, denominator_unit : their SI units ("" without a denominator)
     objective_start, objective_optimum : its values [SI]
     gain : objective_optimum / objective_start [-]
     constraint_keys, constraint_labels : where each constraint is written and what it says
@@ -435,9 +452,10 @@ class Optimization(Status):
     start: np.ndarray
     optimum: np.ndarray
     objective_label: str
-    objective_unit: str
     numerator: tuple[str, ...]
     denominator: tuple[str, ...]
+    numerator_unit: str
+    denominator_unit: str
     objective_start: float
     objective_optimum: float
     gain: float
@@ -466,6 +484,11 @@ class Optimization(Status):
     elapsed: float
     success: bool
     message: str
+
+    @property
+    def objective_unit(self) -> str:
+        """SI unit of the objective."""
+        return _ratio_unit(self.numerator_unit, self.denominator_unit)
 
     def to_xarray(self) -> xr.Dataset:
         """Dataset over ``iteration`` × ``key`` × ``constraint``: the path (values, objective,
@@ -682,8 +705,9 @@ def optimize(
     return Optimization(
         source=p.source, design_source=p.design_source, keys=p.keys, key_units=p.key_units,
         lower=p.lower, upper=p.upper, start=p.start, optimum=best.values,
-        objective_label=p.objective_label, objective_unit=p.objective_unit,
-        numerator=p.numerator, denominator=p.denominator, objective_start=first.objective,
+        objective_label=p.objective_label, numerator=p.numerator, denominator=p.denominator,
+        numerator_unit=p.numerator_unit, denominator_unit=p.denominator_unit,
+        objective_start=first.objective,
         objective_optimum=best.objective,
         gain=best.objective / first.objective if first.objective else math.nan,
         constraint_keys=tuple(c.key for c in p.constraints), constraint_labels=labels,

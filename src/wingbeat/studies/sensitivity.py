@@ -320,7 +320,7 @@ def sensitivity_metrics(resolved) -> dict[str, str]:
     """The cycle metrics :func:`design_sensitivities` differentiates for this design,
     name -> SI unit: for a forced design the sweep's metrics without the Floquet
     multiplier; for a crank drive (an autonomous orbit whose period is its own) the
-    frequency and the motor torque and speed peaks
+    frequency, the motor torque and speed peaks and the stroke
     (:data:`wingbeat.analysis.crank_sensitivity.CRANK_METRICS`). DesignError for any
     other autonomous design and for a prescribed stroke."""
     from wingbeat.studies.crank_drive import is_crank_drive
@@ -352,6 +352,7 @@ def _metric_vector(sweep_metrics: Callable, names: tuple[str, ...]) -> Callable:
         import jax
         import jax.numpy as jnp
 
+        from wingbeat.analysis.sensitivity import refined_peak
         from wingbeat.studies.flapping_cycle import wing_motion_map
 
         out = dict(sweep_metrics(system, ts, ys))
@@ -366,19 +367,12 @@ def _metric_vector(sweep_metrics: Callable, names: tuple[str, ...]) -> Callable:
             ang = jax.vmap(wing_motion_map(system))(ys[:-1])  # (n−1, wings, 2); last = first
             phi, psi = ang[..., 0], ang[..., 1]
             for i, side in enumerate(("left", "right")):
-                out[f"stroke_pp_{side}"] = _peak(phi[:, i]) + _peak(-phi[:, i])
-                out[f"rotation_amp_{side}"] = 0.5 * (_peak(psi[:, i]) + _peak(-psi[:, i]))
+                out[f"stroke_pp_{side}"] = refined_peak(phi[:, i]) + refined_peak(-phi[:, i])
+                out[f"rotation_amp_{side}"] = 0.5 * (refined_peak(psi[:, i])
+                                                     + refined_peak(-psi[:, i]))  # fmt: skip
         return jnp.stack([jnp.asarray(out[n], dtype=float) for n in names])
 
     return metric
-
-
-def _peak(x):
-    """Largest value of a periodic sampled signal (last sample excluded), refined by the
-    parabola through the largest sample and its neighbours (traceable)."""
-    from wingbeat.analysis.sensitivity import refined_peak
-
-    return refined_peak(x)
 
 
 # ----------------------------------------------------------------------------------------
@@ -564,8 +558,9 @@ def design_sensitivities(
     )  # fmt: skip
     diff = None
     if check and res.success:
-        diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units, metric,
-                            len(prob.metrics), prob.source, difference_step, say)  # fmt: skip
+        diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units,
+                            len(prob.metrics), prob.source, difference_step, say,
+                            _steady_evaluator(metric))  # fmt: skip
     mult = float(np.max(np.abs(res.floquet_multipliers))) if res.success else float("nan")
     jac = np.array(res.jacobian, dtype=float)
     kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and res.value[i] == 0]
@@ -584,19 +579,14 @@ def design_sensitivities(
     )  # fmt: skip
 
 
-def _differences(data, keys, values, units, metric, n_k, source, h, say):
+def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
     """Central differences of the metrics: each key written into the file's table at
-    p₀ (1 ± h), validated and solved as ``wingbeat run`` solves it [SI per SI unit]; a
-    column of NaN where either solve failed."""
-    import equinox as eqx
-    import jax.numpy as jnp
-
-    from wingbeat.analysis.periodic import arrays_as_leaves
+    p₀ (1 ± h), validated and solved again by ``evaluate(validated design)`` (the metric
+    values, SI, or None if the solve failed) [SI per SI unit]; a column of NaN where
+    either solve failed."""
     from wingbeat.design.load import validate
-    from wingbeat.studies.steady import solve
     from wingbeat.units import to_si
 
-    evaluate = eqx.filter_jit(metric)
     cols = []
     for k, (key, v, unit) in enumerate(zip(keys, values, units, strict=True)):
         step = h * abs(v) if v != 0 else h
@@ -604,15 +594,33 @@ def _differences(data, keys, values, units, metric, n_k, source, h, say):
         for j, sign in enumerate((1.0, -1.0)):
             say(f"central differences: {key} {'+' if sign > 0 else '−'} h "
                 f"(solve {2 * k + j + 1} of {2 * len(keys)})")  # fmt: skip
-            point = validate(apply_values(data, [key], [v + sign * step], [unit]), source)
-            system = arrays_as_leaves(point.system)
-            sol = solve(system, point.design.solver)
-            if not sol.success:
+            m = evaluate(validate(apply_values(data, [key], [v + sign * step], [unit]), source))
+            if m is None:
                 break
-            m = evaluate(system, jnp.asarray(sol.time), jnp.asarray(sol.state))
             out.append(np.asarray(m, dtype=float))
         cols.append((out[0] - out[1]) / (2.0 * to_si(step, unit)[0]) if len(out) == 2 else None)
     return np.stack([c if c is not None else np.full(n_k, np.nan) for c in cols], axis=1)
+
+
+def _steady_evaluator(metric):
+    """``evaluate`` for :func:`_differences` of a forced design: solved as ``wingbeat run``
+    solves it, then the metric vector."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.studies.steady import solve
+
+    compiled = eqx.filter_jit(metric)
+
+    def evaluate(point):
+        system = arrays_as_leaves(point.system)
+        sol = solve(system, point.design.solver)
+        if not sol.success:
+            return None
+        return compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state))
+
+    return evaluate
 
 
 def _crank_sensitivities(prob, base, check, h, say, t0) -> DesignSensitivities:
@@ -627,52 +635,38 @@ def _crank_sensitivities(prob, base, check, h, say, t0) -> DesignSensitivities:
     expansion = _Expansion(base, prob.tangents, prob.p0)
     value, jac, mult, ok = crank_orbit_sensitivities(expansion, jnp.asarray(prob.p0),
                                                      expansion.data())  # fmt: skip
-    rows = [list(CRANK_METRICS).index(m) for m in prob.metrics]
-    value = np.asarray(value, dtype=float)[rows]
-    jac = np.asarray(jac, dtype=float)[rows]
     ok = bool(ok)
+    rows = [list(CRANK_METRICS).index(m) for m in prob.metrics]
+    freq = float(value[0])  # CRANK_METRICS starts with the frequency
+    value = np.asarray(value, dtype=float)[rows] if ok else np.full(len(rows), np.nan)
+    jac = np.asarray(jac, dtype=float)[rows] if ok else np.full((len(rows), len(prob.keys)),
+                                                               np.nan)  # fmt: skip
     diff = None
     if check and ok:
-        diff = _crank_differences(prob, rows, h, say)
-    freq = float(np.asarray(value)[prob.metrics.index("frequency")]) if (
-        "frequency" in prob.metrics) else float("nan")  # fmt: skip
+        diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units, len(rows),
+                            prob.source, h, say, _crank_evaluator(rows))  # fmt: skip
     return DesignSensitivities(
         source=prob.source, keys=prob.keys, key_units=prob.key_units,
         key_values=prob.key_values, si_units=prob.si_units, metrics=prob.metrics,
-        metric_units=prob.metric_units, value=value if ok else np.full(len(rows), np.nan),
-        jacobian=jac if ok else np.full(jac.shape, np.nan),
+        metric_units=prob.metric_units, value=value, jacobian=jac,
         log_sensitivity=_log(jac, value, prob.p0), difference_jacobian=diff,
         difference_step=float(h), max_floquet_multiplier=abs(float(mult)) if ok else np.nan,
-        period=1.0 / freq if ok and freq > 0 else float("nan"),
-        elapsed=time.perf_counter() - t0, success=ok,
-        message=CONVERGED if ok else "no steady crank orbit (Newton on the crank-angle "
-        "return map failed, or the crank stalls)",
+        period=1.0 / freq if ok else float("nan"), elapsed=time.perf_counter() - t0,
+        success=ok, message=CONVERGED if ok else "no steady crank orbit (Newton on the "
+        "crank-angle return map failed, or the crank stalls)",
     )  # fmt: skip
 
 
-def _crank_differences(prob, rows, h, say):
-    """Central differences of a crank drive's orbit metrics: each key written into the
-    file's table at p₀ (1 ± h), validated, built and solved again (the primal
-    :func:`~wingbeat.analysis.crank_sensitivity.crank_orbit_metrics`)."""
+def _crank_evaluator(rows):
+    """``evaluate`` for :func:`_differences` of a crank drive: the general system built
+    again and its orbit solved (the primal
+    :func:`~wingbeat.analysis.crank_sensitivity.crank_orbit_metrics`), metrics ``rows``."""
     from wingbeat.analysis.crank_sensitivity import crank_orbit_metrics
     from wingbeat.analysis.periodic import arrays_as_leaves
-    from wingbeat.design.load import validate
     from wingbeat.design.vehicle import build_system
-    from wingbeat.units import to_si
 
-    cols = []
-    for k, (key, v, unit) in enumerate(zip(prob.keys, prob.key_values, prob.key_units,
-                                           strict=True)):  # fmt: skip
-        step = h * abs(v) if v != 0 else h
-        out = []
-        for j, sign in enumerate((1.0, -1.0)):
-            say(f"central differences: {key} {'+' if sign > 0 else '−'} h "
-                f"(solve {2 * k + j + 1} of {2 * len(prob.keys)})")  # fmt: skip
-            point = validate(apply_values(prob.data, [key], [v + sign * step], [unit]),
-                             prob.source)  # fmt: skip
-            value, _, ok = crank_orbit_metrics(arrays_as_leaves(build_system(point.design)))
-            if not bool(ok):
-                break
-            out.append(np.asarray(value, dtype=float)[rows])
-        cols.append((out[0] - out[1]) / (2.0 * to_si(step, unit)[0]) if len(out) == 2 else None)
-    return np.stack([c if c is not None else np.full(len(rows), np.nan) for c in cols], axis=1)
+    def evaluate(point):
+        value, _, ok = crank_orbit_metrics(arrays_as_leaves(build_system(point.design)))
+        return np.asarray(value, dtype=float)[rows] if bool(ok) else None
+
+    return evaluate
