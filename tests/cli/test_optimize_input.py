@@ -96,9 +96,11 @@ BAD = {
         ),
         r"variables\.wings\.left\.q_span: its value is refused while differentiating the build",
     ),
-    "prescribed_stroke_design": (
+    "forced_metric_on_a_prescribed_stroke": (
         _edit('design = "drag-parity"', 'design = "tec-free-play"'),
-        r"optimize\.design: sensitivities need a periodically forced design or a crank drive",
+        r"objective\.maximize\[0\]: is not a cycle metric of this design \(got "
+        r"'mean_lift_left'; one of pitch_amp_left/right, mid_stroke_angle_of_attack_left/right, "
+        r"thrust, roll_moment, pitch_moment, yaw_moment, mean_stroke_power\)",
     ),
     "metric_of_another_structure": (
         _edit('design = "drag-parity"', 'design = "apparatus"'),

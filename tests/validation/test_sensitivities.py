@@ -1,17 +1,20 @@
-"""``wingbeat sensitivity`` on a bundled case, end to end, against central differences.
+"""``wingbeat sensitivity`` on bundled cases, end to end, against central differences.
 
 The hybrid-actuator design (forced at 30 Hz, symmetric at δ2 = 0) differentiated with
 respect to three keys of three components — the drive frequency, the actuator's
 stiffness and the four-bar's input link L1 — by the CLI in this process with
 ``--check``: the exact sensitivities (the build by ``jax.jvp``, the steady state by the
-implicit function theorem) against central differences of the full solve, in which each
-key is written into the design file at p (1 ± 1e-4), validated and solved again as
-``wingbeat run`` solves it. At the design's rtol 1e-9 the differences resolve a
-log-sensitivity to about 1e-5; measured, the largest disagreement is 2.5e-5 absolute
-(mean power / frequency: 2.98804 against 2.98807) and 1.3e-5 relative.
+implicit function theorem, refined and differentiated at the design's rtol × 1e-2)
+against central differences of the full solve, in which each key is written into the
+design file at p (1 ± 1e-4), validated and solved again as ``wingbeat run`` solves it,
+at the design's rtol × 1e-2. Criterion for every finite log-sensitivity ℓ:
+|ℓ − ℓ_diff| ≤ 1e-5 |ℓ_diff| + 1e-6. Measured 2026-12-23: at most 1.8e-6 relative
+(mean power per L1: 0.6742244 against 0.6742232 W/m); at the design's own rtol 1e-9 the
+exact values were 1e-5 off (0.674216: the integrator controls the orbit's error, not its
+tangents').
 
 The case's own run is requested first: its steady-state solve is the one the
-sensitivity's first solve and the differences reuse (one compilation per session).
+sensitivity's first solve reuses (one compilation per session).
 """
 
 from __future__ import annotations
@@ -54,9 +57,8 @@ def test_exact_sensitivities_equal_central_differences(hybrid_sensitivity):
     assert np.array_equal(finite, np.isfinite(diff))
     # stroke, lift and power per wing (zero metrics have no log-sensitivity)
     assert finite.sum() >= 12, names
-    assert np.max(np.abs(exact[finite] - diff[finite])) < 5e-5  # measured 2.5e-5
-    big = finite & (np.abs(exact) > 0.1)
-    assert np.max(np.abs(exact[big] / diff[big] - 1.0)) < 5e-5  # measured 1.3e-5
+    err = np.abs(exact[finite] - diff[finite])
+    assert np.all(err <= 1e-5 * np.abs(diff[finite]) + 1e-6), (exact, diff)  # measured 1.8e-6
     # the frequency moves the lift about as the square of the wing speed f·Φ
     lift = names.index("mean_lift_left")
     stroke = names.index("stroke_pp_left")
@@ -124,3 +126,53 @@ def test_crank_drive_sensitivities_equal_central_differences():
     assert exact[3, 1] == pytest.approx(2 * a / (a**2 + r**2), rel=1e-6)
     assert exact[3, 0] == 0.0 and exact[3, 2] == 0.0
     assert 0 < res.max_floquet_multiplier < 1
+
+
+def _log_agrees(res, rows):
+    """Each finite log-sensitivity of ``rows`` within 1e-5 relative (+1e-6) of the
+    central differences'."""
+    exact, diff = res.log_sensitivity[rows], res.difference_log_sensitivity[rows]
+    assert np.array_equal(np.isfinite(exact), np.isfinite(diff))
+    ok = np.isfinite(exact)
+    err = np.abs(exact[ok] - diff[ok])
+    assert np.all(err <= 1e-5 * np.abs(diff[ok]) + 1e-6), (exact, diff)
+
+
+def test_prescribed_stroke_sensitivities_equal_central_differences():
+    """tec-free-play (the stroke prescribed, each wing pitching on its root spring behind
+    the servo's ±3° free play, the smooth backlash law): wing pitch, mid-stroke angle of
+    attack, thrust and stroke power against central differences of the full solve for the
+    root stiffness, the servo's backlash and the drive frequency. Measured 2026-12-23 at
+    the design's rtol (before the derivative stage was tightened): 3e-6 relative except
+    the backlash column (3e-5–1e-4: the tangent error this tightening removes). The
+    moments about the centre of mass are zero by the design's symmetry (both servos at
+    the same twist, a symmetric stroke): their values and derivatives are checked as
+    zero to the solve's accuracy instead, against the thrust's lever arm."""
+    import tomllib
+    from importlib.resources import files
+
+    from wingbeat.studies.sensitivity import PRESCRIBED_STROKE_METRICS, design_sensitivities
+
+    data = tomllib.loads(files("wingbeat.cases").joinpath("tec_free_play.toml").read_text())
+    keys = ["wings.rotation.hinge_stiffness", "actuator.backlash", "drive.frequency"]
+    res = design_sensitivities(data, keys, (), check=True)
+    assert res.success, res.message
+    assert res.metrics == tuple(PRESCRIBED_STROKE_METRICS)
+    names = list(res.metrics)
+    smooth = [i for i, n in enumerate(names) if not n.endswith("_moment")]
+    _log_agrees(res, smooth)
+    # the calibration's target: 45 deg at mid-stroke (the case file's first line)
+    aoa = names.index("mid_stroke_angle_of_attack_left")
+    assert np.degrees(res.value[aoa]) == pytest.approx(45.0, abs=0.01)
+    # mirror wings: identical rows
+    for name in ("pitch_amp", "mid_stroke_angle_of_attack"):
+        i, j = names.index(f"{name}_left"), names.index(f"{name}_right")
+        np.testing.assert_allclose(res.jacobian[i], res.jacobian[j], rtol=1e-9)
+    # a stiffer root pitches less; more free play lets the wing pitch more
+    amp = names.index("pitch_amp_left")
+    assert res.jacobian[amp, 0] < 0 < res.jacobian[amp, 1]
+    lever = res.value[names.index("thrust")] * 0.010  # thrust × the 10 mm shoulder height
+    p = res._si_values()
+    for i in (n for n in range(len(names)) if names[n].endswith("_moment")):
+        assert abs(res.value[i]) < 1e-7 * lever
+        assert np.all(np.abs(res.jacobian[i] * p) < 1e-5 * lever), names[i]

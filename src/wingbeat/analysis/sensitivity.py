@@ -435,6 +435,7 @@ def metric_sensitivities(
     n_samples: int = 201,
     options: FixedPointOptions = FixedPointOptions(),  # noqa: B008 (frozen, hashable)
     data=None,
+    derivative_options: FixedPointOptions | None = None,
 ) -> MetricSensitivities:
     """Value and exact derivatives of a cycle metric of the periodic steady state.
 
@@ -464,8 +465,14 @@ def metric_sensitivities(
     transient_periods, n_samples : as in ``periodic_steady_state`` (``n_samples``
         samples of the steady period go to ``metric``)
     options : FixedPointOptions
-        As in :func:`steady_state_fixed_point` (also used for the transient and the
-        first shooting solve)
+        Of the transient and the first shooting solve (as
+        :func:`~wingbeat.analysis.periodic.periodic_steady_state`'s)
+    derivative_options : FixedPointOptions, optional
+        Of the fixed point refined from there, the sampled period and their derivatives
+        (default ``options``). The integrator's step control sees the orbit only, not its
+        forward-mode tangents, so the derivatives are less accurate than the orbit at the
+        same tolerance; tighter options here buy them accuracy at the cost of steps, not
+        of a compilation (docs/models.md section 32)
     data : pytree of arrays, optional
         Then the system is ``build(params, data)``: arrays it reads that are **not**
         differentiated (their tangents are dropped), passed to the compiled program as
@@ -516,8 +523,9 @@ def metric_sensitivities(
     y_start = jnp.asarray(pre.state[0])
     # Newton's scale: each component's magnitude over the orbit (floored), not at t = 0
     scale = _default_scale(jnp.max(jnp.abs(jnp.asarray(pre.state)), axis=0))
+    settings = options if derivative_options is None else derivative_options
     value, jac, dy_dp, fp, samp_ok = _metric_core(
-        _Build(build, params), metric, options, jnp.asarray(flat), data, y_start, scale,
+        _Build(build, params), metric, settings, jnp.asarray(flat), data, y_start, scale,
         int(n_samples),
     )  # fmt: skip
     y_star, monodromy, info = fp

@@ -47,6 +47,7 @@ from wingbeat.design.values import apply_values
 from wingbeat.errors import DesignError, WingbeatError
 
 __all__ = [
+    "PRESCRIBED_STROKE_METRICS",
     "DesignSensitivities",
     "SensitivityProblem",
     "design_sensitivities",
@@ -321,8 +322,8 @@ def sensitivity_metrics(resolved) -> dict[str, str]:
     name -> SI unit: for a forced design the sweep's metrics without the Floquet
     multiplier; for a crank drive (an autonomous orbit whose period is its own) the
     frequency, the motor torque and speed peaks and the stroke
-    (:data:`wingbeat.analysis.crank_sensitivity.CRANK_METRICS`). DesignError for any
-    other autonomous design and for a prescribed stroke."""
+    (:data:`wingbeat.analysis.crank_sensitivity.CRANK_METRICS`); for a prescribed stroke
+    :data:`PRESCRIBED_STROKE_METRICS`. DesignError for any other autonomous design."""
     from wingbeat.studies.crank_drive import is_crank_drive
     from wingbeat.studies.vehicle import sweep_point
 
@@ -331,13 +332,15 @@ def sensitivity_metrics(resolved) -> dict[str, str]:
         from wingbeat.analysis.crank_sensitivity import CRANK_METRICS
 
         return dict(CRANK_METRICS)
-    if getattr(drive, "prescribes_stroke", False) or resolved.system.autonomous:
+    if getattr(drive, "prescribes_stroke", False):
+        return dict(PRESCRIBED_STROKE_METRICS)
+    if resolved.system.autonomous:
         raise DesignError(
             "drive.type", drive.type,
             "sensitivities need a periodically forced design or a crank drive; this one's "
-            "stroke is prescribed or its autonomous orbit is not a crank's, and their "
-            "derivatives are not implemented yet",
-            'a "sinusoid" or "spar-sinusoids" drive, or a "dc-supply" crank drive',
+            "autonomous orbit is not a crank's, and its derivatives are not implemented yet",
+            'a "sinusoid", "spar-sinusoids" or "prescribed-stroke" drive, or a "dc-supply" '
+            "crank drive",
         )  # fmt: skip
     units = sweep_point(resolved).units
     return {k: u for k, u in units.items() if k != "max_floquet_multiplier"}
@@ -370,6 +373,58 @@ def _metric_vector(sweep_metrics: Callable, names: tuple[str, ...]) -> Callable:
                 out[f"stroke_pp_{side}"] = refined_peak(phi[:, i]) + refined_peak(-phi[:, i])
                 out[f"rotation_amp_{side}"] = 0.5 * (refined_peak(psi[:, i])
                                                      + refined_peak(-psi[:, i]))  # fmt: skip
+        return jnp.stack([jnp.asarray(out[n], dtype=float) for n in names])
+
+    return metric
+
+
+PRESCRIBED_STROKE_METRICS = {
+    "pitch_amp_left": "rad", "pitch_amp_right": "rad",
+    "mid_stroke_angle_of_attack_left": "rad",
+    "mid_stroke_angle_of_attack_right": "rad",
+    "thrust": "N", "roll_moment": "N m", "pitch_moment": "N m", "yaw_moment": "N m",
+    "mean_stroke_power": "W",
+}  # fmt: skip
+"""Cycle metrics of a prescribed stroke (a TEC design), name -> SI unit: per wing the pitch
+amplitude (half the peak to peak of ψ, its extremes refined by a parabola) and the angle of
+attack at mid-stroke (π/2 − |ψ| at the two crossings of φ = 0, interpolated linearly
+between samples, averaged); the cycle-mean vertical force of both wings (``thrust``, z_B),
+their cycle-mean moments about the centre of mass (roll x_B, pitch y_B, yaw z_B; the
+shoulders of :func:`wingbeat.studies.tec_vehicle.design_shoulders`) and the mean power of
+the flapping mechanism. The same quantities as the TEC report's
+(:class:`wingbeat.studies.tec_vehicle.SteadyCycle`), there from the bare samples."""
+
+
+@functools.lru_cache(maxsize=16)
+def _prescribed_stroke_vector(shoulders: tuple, names: tuple[str, ...]) -> Callable:
+    """``(system, ts, ys) -> (n_k,)`` of the named :data:`PRESCRIBED_STROKE_METRICS` for
+    shoulders ``((x, y, z), (x, y, z))`` [m] (one function object per (shoulders, names))."""
+
+    def metric(system, ts, ys):
+        import jax
+        import jax.numpy as jnp
+
+        from wingbeat.analysis.sensitivity import refined_peak
+
+        outs = jax.vmap(system.outputs)(ts[:-1], ys[:-1])  # the last sample repeats the first
+        loads = jax.vmap(system.body_loads)(ts[:-1], ys[:-1])
+        f, tq = loads["force_B"], loads["torque_B"]  # (n, wings, 3)
+        arm = jnp.asarray(shoulders, dtype=float)
+        moment = jnp.mean(jnp.sum(tq + jnp.cross(arm[None], f), axis=1), axis=0)
+        psi, aoa = outs["psi"], outs["angle_of_attack"]
+        phi = outs["phi"][:, 0]  # the prescribed stroke, the same on both wings
+        nxt = jnp.roll(phi, -1)
+        cross = (phi == 0.0) | (phi * nxt < 0.0)
+        w = jnp.where(cross & (phi != 0.0), phi / jnp.where(cross, phi - nxt, 1.0), 0.0)
+        at_mid = aoa + w[:, None] * (jnp.roll(aoa, -1, axis=0) - aoa)
+        mid = jnp.sum(jnp.where(cross[:, None], at_mid, 0.0), axis=0) / jnp.sum(cross)
+        out = {"thrust": jnp.mean(jnp.sum(f[..., 2], axis=1)),
+               "roll_moment": moment[0], "pitch_moment": moment[1], "yaw_moment": moment[2],
+               "mean_stroke_power": jnp.mean(jnp.sum(outs["stroke_torque"] * outs["phi_dot"],
+                                                     axis=1))}  # fmt: skip
+        for i, side in enumerate(("left", "right")):
+            out[f"pitch_amp_{side}"] = 0.5 * (refined_peak(psi[:, i]) + refined_peak(-psi[:, i]))
+            out[f"mid_stroke_angle_of_attack_{side}"] = mid[i]
         return jnp.stack([jnp.asarray(out[n], dtype=float) for n in names])
 
     return metric
@@ -546,8 +601,16 @@ def design_sensitivities(
         # CrankDrive of `wingbeat run` has the same equations, other leaves)
         general = arrays_as_leaves(build_system(resolved.design))
         return _crank_sensitivities(prob, general, check, difference_step, say, t0)
-    metric = _metric_vector(sweep_point(resolved).metrics, prob.metrics)
+    if getattr(resolved.design.drive, "prescribes_stroke", False):
+        from wingbeat.studies.tec_vehicle import design_shoulders
+
+        arms = tuple(tuple(float(x) for x in a) for a in design_shoulders(resolved.design))
+        metric = _prescribed_stroke_vector(arms, prob.metrics)
+    else:
+        metric = _metric_vector(sweep_point(resolved).metrics, prob.metrics)
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
+    tight = FixedPointOptions(rtol=solver.rtol * DERIVATIVE_TOLERANCE_FACTOR,
+                              atol=solver.absolute_tolerance * DERIVATIVE_TOLERANCE_FACTOR)  # fmt: skip
     say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
     res = metric_sensitivities(
@@ -555,6 +618,7 @@ def design_sensitivities(
         base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=prob.metrics,
         metric_units=prob.metric_units, transient_periods=solver.transient_periods,
         n_samples=solver.samples_per_period, options=options, data=expansion.data(),
+        derivative_options=tight,
     )  # fmt: skip
     diff = None
     if check and res.success:
@@ -602,9 +666,24 @@ def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
     return np.stack([c if c is not None else np.full(n_k, np.nan) for c in cols], axis=1)
 
 
+DERIVATIVE_TOLERANCE_FACTOR = 1e-2
+"""The steady state is found at the design's ``rtol`` and ``atol`` (the solve ``wingbeat run``
+compiled), then refined and differentiated at these times this factor: the integrator's
+step control sees the orbit, not its forward-mode tangents, and at the design's own
+tolerance the derivatives are 1e-5 off (hybrid-actuator at rtol 1e-9: mean power per
+input link 0.674216 against 0.674224 W/m at 1e-11; docs/models.md section 32)."""
+
+CHECK_TOLERANCE_FACTOR = 1e-2
+"""The central differences solve at the design's ``rtol`` and ``atol`` times this factor:
+at the design's own tolerance the solve's error, divided by the step, is of the order of
+1e-5 of a log-sensitivity (docs/models.md section 31), as large as the agreement to be
+shown; a hundred times tighter it is 1e-7."""
+
+
 def _steady_evaluator(metric):
     """``evaluate`` for :func:`_differences` of a forced design: solved as ``wingbeat run``
-    solves it, then the metric vector."""
+    solves it, at the design's tolerances × :data:`CHECK_TOLERANCE_FACTOR`, then the
+    metric vector."""
     import equinox as eqx
     import jax.numpy as jnp
 
@@ -615,7 +694,12 @@ def _steady_evaluator(metric):
 
     def evaluate(point):
         system = arrays_as_leaves(point.system)
-        sol = solve(system, point.design.solver)
+        solver = point.design.solver
+        tight = solver.model_copy(update={
+            "rtol": solver.rtol * CHECK_TOLERANCE_FACTOR,
+            "atol": solver.absolute_tolerance * CHECK_TOLERANCE_FACTOR,
+        })  # fmt: skip
+        sol = solve(system, tight)
         if not sol.success:
             return None
         return compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state))

@@ -33,6 +33,7 @@ __all__ = [
     "TECRun",
     "run_tec_vehicle",
     "initial_design",
+    "design_shoulders",
     "steady_cycle",
     "with_twists",
     "without_free_play",
@@ -266,6 +267,16 @@ def shoulders(spacing: float, height: float) -> np.ndarray:
     return np.array([[0.0, spacing / 2, height], [0.0, -spacing / 2, height]])
 
 
+def design_shoulders(design) -> np.ndarray:
+    """The shoulders of a TEC design relative to the centre of mass [m], (2, 3):
+    ``[studies.control_moments]``'s spacing and height, else the linkage's shaft spacing
+    at the centre of mass's height."""
+    cm = design.studies.control_moments
+    spacing = (cm.shoulder_spacing if cm is not None else None) or design.transmission.shaft_spacing
+    height = cm.shoulder_height if cm is not None else 0.0
+    return shoulders(spacing, height)
+
+
 def steady_cycle(system, solver, shoulders_B) -> SteadyCycle:
     """The periodic steady state of a prescribed-stroke system and its cycle signals.
 
@@ -326,9 +337,7 @@ def run_tec_vehicle(resolved: ResolvedVehicle, progress=None) -> TECRun:
     d = resolved.design
     st = d.studies
     cm = st.control_moments
-    spacing = (cm.shoulder_spacing if cm is not None else None) or d.transmission.shaft_spacing
-    height = cm.shoulder_height if cm is not None else 0.0
-    arms = shoulders(spacing, height)
+    arms = design_shoulders(d)
 
     trials, labels, designs = {}, {}, {}
     for name, label, r in trial_designs(resolved):
