@@ -27,6 +27,8 @@ ratio. Compilation is timed separately (``compile_s``). Implemented so far:
 - ``calibration``: the drag-parity and hybrid-actuator calibrations (Levenberg–Marquardt on
   exact steady-state Jacobians) against scipy ``least_squares`` with finite differences,
   each evaluation priced at its solve_ivp cost.
+- ``sensitivity``: hybrid-actuator's exact design sensitivities (3 keys, 12 metrics)
+  against central differences of the solve_ivp baseline, and in steady-state solves.
 
 See benchmarks/README.md for recorded figures and what is missed.
 """
@@ -549,12 +551,69 @@ def bench_calibration(quick: bool) -> dict:
     return {**out, **total, "ratio": total["baseline_s"] / total["ours_s"]}
 
 
+SENSITIVITY_KEYS = ("drive.frequency", "actuator.stiffness", "transmission.L1")
+
+
+def bench_sensitivity(quick: bool) -> dict:
+    """Exact sensitivities of hybrid-actuator's 12 cycle metrics to
+    :data:`SENSITIVITY_KEYS` (``design_sensitivities``, the second call of the process:
+    the first compiles) against the baseline's central differences: each key at
+    p₀ (1 ± 1e-4) written into the design, validated, and the perturbed design's steady
+    state found by solve_ivp period by period from rest (the hand-written numpy eq. (1),
+    :func:`_hybrid_baseline`; the metrics' evaluation from its state is not timed). Also
+    the cost in wingbeat's own steady-state solves (``studies.steady.solve``, compiled,
+    second call). ``--quick`` times one of the baseline's 2 n_p solves and scales."""
+    import tomllib
+
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.cases import CASES
+    from wingbeat.design.load import validate
+    from wingbeat.design.values import apply_values
+    from wingbeat.studies.sensitivity import design_sensitivities, prepare_sensitivities
+    from wingbeat.studies.steady import solve
+
+    path = CASES["hybrid-actuator"].design_path
+    data = tomllib.loads(path.read_text())
+    keys = list(SENSITIVITY_KEYS)
+    t0 = time.perf_counter()
+    first = design_sensitivities(data, keys)
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = design_sensitivities(data, keys)
+    ours = time.perf_counter() - t0
+    resolved = validate(data, str(path))
+    system = arrays_as_leaves(resolved.system)
+    solve(system, resolved.design.solver)
+    t0 = time.perf_counter()
+    sol = solve(system, resolved.design.solver)
+    solve_s = time.perf_counter() - t0
+    prob = prepare_sensitivities(data, keys)
+    points = [(k, v * (1 + s * 1e-4), u) for k, v, u in zip(keys, prob.key_values,
+              prob.key_units, strict=True) for s in (1.0, -1.0)]  # fmt: skip
+    timed = points[:1] if quick else points
+    t0 = time.perf_counter()
+    for key, value, unit in timed:
+        r = validate(apply_values(data, [key], [value], [unit]), str(path))
+        _hybrid_baseline(r, r.design.drive.frequency, 0.0, r.design.solver.rtol)
+    baseline = (time.perf_counter() - t0) * len(points) / len(timed)
+    return {
+        "keys": keys, "metrics": len(res.metrics), "message": res.message,
+        "same_as_first_call": bool(np.array_equal(first.jacobian, res.jacobian, equal_nan=True)),
+        "ours_s": ours, "compile_s": compile_s, "steady_state_solve_s": solve_s,
+        "steady_state_converged": bool(sol.success),
+        "in_steady_state_solves": ours / solve_s, "baseline_solves": len(points),
+        "baseline_s": baseline, "ratio": baseline / ours,
+        "target": "at most a few steady-state solves' time (issue 17)",
+    }  # fmt: skip
+
+
 BENCHMARKS = {
     "hybrid_sweep": bench_hybrid_sweep,
     "drag_parity_steady_state": bench_drag_parity_steady,
     "monte_carlo": bench_monte_carlo,
     "cli_cold_warm": bench_cli_cold_warm,
     "calibration": bench_calibration,
+    "sensitivity": bench_sensitivity,
 }
 
 

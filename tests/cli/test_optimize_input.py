@@ -63,7 +63,7 @@ BAD = {
             'metric = "stroke_pp_left"\nmax = "120 deg"',
             'metric = "max_floquet_multiplier"\nmax = 1',
         ),
-        r"constraints\[0\]\.metric: is not differentiable .*require_stable",
+        r"constraints\[0\]\.metric: is checked, not optimised .*require_stable",
     ),
     "bound_wrong_units": (
         _edit('max = "130 Hz"', 'max = "130 mm"'),

@@ -36,13 +36,14 @@ BAD = {
     "unknown_metric": (
         ["drag-parity", "--wrt", "drive.frequency", "--metric", "lift"],
         r"--metric: is not a cycle metric of this design \(got 'lift'; one of "
-        r"stroke_pp_left/right, rotation_amp_left/right, .*mean_actuator_power\)",
+        r"stroke_pp_left/right, rotation_amp_left/right, .*mean_actuator_power, "
+        r"max_floquet_multiplier\)",
     ),
     "metric_of_a_forced_design_on_a_prescribed_stroke": (
         ["tec-free-play", "--wrt", "drive.frequency", "--metric", "mean_lift_left"],
         r"--metric: is not a cycle metric of this design \(got 'mean_lift_left'; one of "
         r"pitch_amp_left/right, mid_stroke_angle_of_attack_left/right, thrust, .*"
-        r"mean_stroke_power\)",
+        r"mean_stroke_power, max_floquet_multiplier\)",
     ),
     "not_differentiable": (
         ["drag-parity", "--wrt", "wings.left.q_span"],

@@ -273,3 +273,56 @@ def test_data_arguments_reuse_the_compilation_and_scale_the_result():
     np.testing.assert_allclose(second.value, 2 * first.value, rtol=1e-8)
     np.testing.assert_allclose(second.jacobian, 2 * first.jacobian, rtol=1e-6)
     np.testing.assert_allclose(second.log_sensitivity, first.log_sensitivity, rtol=1e-6)
+
+
+def test_floquet_modulus_derivative_equals_the_closed_form():
+    """The damped oscillator's multipliers are exp(λT), λ = −c/2m ± i√(k/m − c²/4m²): the
+    largest modulus ρ = exp(−cT/2m) with T = 2π/ω, so dρ/dc = −(T/2m) ρ, dρ/dk = 0 and
+    dρ/dω = (c/2m) ρ (2π/ω²) — the monodromy differentiated along (dy*/dp, e_k) by
+    forward mode over its forward-mode Jacobian, then the eigenvalue's first-order
+    perturbation (a complex pair here)."""
+    s = metric_sensitivities(
+        build_osc, OSC_P, amplitude, jnp.zeros(2), transient_periods=3, n_samples=65,
+        floquet=True,
+    )  # fmt: skip
+    assert s.success, s.message
+    c, w = OSC_P["c"], OSC_P["omega"]
+    period = 2 * np.pi / w
+    rho = np.exp(-c * period / (2 * M))
+    assert np.max(np.abs(s.floquet_multipliers)) == pytest.approx(rho, rel=1e-8)
+    expected = {
+        "c": -period / (2 * M) * rho,
+        "k": 0.0,
+        "omega": c / (2 * M) * rho * 2 * np.pi / w**2,
+    }
+    got = dict(zip(s.names, s.floquet_modulus_jacobian, strict=True))
+    for name, value in expected.items():
+        assert got[name] == pytest.approx(value, rel=1e-7, abs=1e-9), name
+    ds = s.to_xarray()
+    np.testing.assert_array_equal(ds["floquet_modulus_jacobian"].values, s.floquet_modulus_jacobian)
+
+
+def test_the_floquet_derivative_is_computed_only_when_asked(osc_sens):
+    assert osc_sens.floquet_modulus_jacobian is None
+    assert "floquet_modulus_jacobian" not in osc_sens.to_xarray()
+
+
+def test_floquet_modulus_derivative_of_real_multipliers_and_a_kink():
+    from wingbeat.analysis.sensitivity import floquet_modulus_derivative
+
+    dm = np.array([[[1.0, 0.0], [0.0, 0.0]], [[0.0, 2.0], [3.0, 0.0]], [[0.0, 0.0], [0.0, 1.0]]])
+    rho, d = floquet_modulus_derivative(np.diag([-0.5, 0.3]), dm)
+    # μ = −0.5 moves by dM₀₀ (ρ = |μ| moves by −dM₀₀); off-diagonals are second order
+    assert rho == 0.5
+    np.testing.assert_allclose(d, [-1.0, 0.0, 0.0], atol=1e-15)
+    # two real multipliers of one modulus: a maximum of two smooth functions, no derivative
+    rho, d = floquet_modulus_derivative(np.diag([0.5, -0.5]), dm)
+    assert rho == 0.5 and np.all(np.isnan(d))
+    # against central differences of the eigenvalues on a random matrix
+    rng = np.random.default_rng(3)
+    a, da = rng.normal(size=(4, 4)), rng.normal(size=(1, 4, 4))
+    rho, d = floquet_modulus_derivative(a, da)
+    h = 1e-6
+    fd = (np.max(np.abs(np.linalg.eigvals(a + h * da[0])))
+          - np.max(np.abs(np.linalg.eigvals(a - h * da[0])))) / (2 * h)  # fmt: skip
+    assert d[0] == pytest.approx(fd, rel=1e-6)

@@ -95,6 +95,47 @@ def test_files_reload_with_the_printed_numbers(hybrid_sensitivity):
     assert ds["difference_log_sensitivity"].shape == (len(summary["metrics"]), len(KEYS))
 
 
+def test_floquet_modulus_derivative_equals_central_differences(hybrid_sensitivity):
+    """The largest Floquet multiplier modulus of hybrid-actuator's steady orbit (a damped
+    pair: the actuator's δ1 and its rate) differentiated to the same keys — the
+    monodromy along (dy*/dp, e_k) by second-order forward mode, then the eigenvalue's
+    first-order perturbation — against central differences of the multipliers of the full
+    solve; the other metrics as in the CLI's call (same compiled program). Named
+    explicitly: it is not in the default set. Criterion 1e-3 relative per entry, measured
+    2026-12-23 at most 2.5e-4 (frequency: 7.03574 against 7.03753): the monodromy
+    carries the Jacobian of the quasi-steady drag's |w|w, whose second derivative (in
+    dM/dp) is a sign that flips at each stroke reversal, so the second-order tangents lose
+    more order there than the first-order ones (1.8e-6 above); on a smooth system the
+    same rule meets the closed form to 1e-7 (tests/unit/test_sensitivity.py)."""
+    import tomllib
+
+    from wingbeat.cases import CASES
+    from wingbeat.design.load import load_design
+    from wingbeat.studies.sensitivity import FLOQUET, design_sensitivities, sensitivity_metrics
+
+    summary, _ = hybrid_sensitivity
+    default = [m["metric"] for m in summary["metrics"]]
+    assert FLOQUET not in default
+    path = CASES["hybrid-actuator"].design_path
+    assert FLOQUET in sensitivity_metrics(load_design(path))
+    res = design_sensitivities(tomllib.loads(path.read_text()), KEYS, [*default, FLOQUET],
+                               check=True)  # fmt: skip
+    assert res.success, res.message
+    i = res.metrics.index(FLOQUET)
+    assert res.value[i] == pytest.approx(res.max_floquet_multiplier, rel=1e-12)
+    assert 0 < res.value[i] < 1
+    exact, diff = res.log_sensitivity[i], res.difference_log_sensitivity[i]
+    assert np.all(np.abs(exact - diff) <= 1e-3 * np.abs(diff)), (exact, diff)
+    # the other rows are the CLI's (the default call's) numbers
+    for j, name in enumerate(default):
+        np.testing.assert_allclose(res.jacobian[j], _nan(summary["metrics"][j]["derivative_si"]),
+                                   rtol=1e-12, err_msg=name)  # fmt: skip
+
+
+def _nan(values):
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
 def test_crank_drive_sensitivities_equal_central_differences():
     """The apparatus's autonomous crank orbit (the period is its own), with the gearbox as
     a plain ratio (apparatus_ratio.toml): the return map's fixed point differentiated by
@@ -176,3 +217,66 @@ def test_prescribed_stroke_sensitivities_equal_central_differences():
     for i in (n for n in range(len(names)) if names[n].endswith("_moment")):
         assert abs(res.value[i]) < 1e-7 * lever
         assert np.all(np.abs(res.jacobian[i] * p) < 1e-5 * lever), names[i]
+
+
+def test_drag_parity_sensitivities_equal_central_differences():
+    """drag-parity (Uncut PARITy, 8 states, two wings with fabricated asymmetry) to the
+    crank length, the hinge stiffness and the drive frequency. Criterion per metric row:
+    every log-sensitivity within 1e-5 of the row's largest |ℓ| (normwise) for the stroke,
+    rotation amplitude, lift, mean yaw torque and power; 5e-5 for the rotation lags; 2e-4
+    for the differences of the two wings (stroke difference, roll torque: a
+    near-cancellation of 3.4e-9 N·m between wings of 1e-6 N·m) and the RMS torques.
+    Measured 2026-12-23: the first group at most 5.1e-6 of its row's largest (stroke pp
+    left, frequency: 1.669386 against 1.669377), the lags 1.0e-5 and 2.4e-5, the last
+    group up to 9.6e-5 (mean roll torque). The differences themselves are consistent:
+    h = 1e-4 and 3e-4 agree to 1e-6, so the rest is the exact stage's — the quasi-steady
+    drag's |v|v has a second derivative that jumps at each stroke reversal, where the
+    tangent's integration loses order under steps chosen for the orbit (docs/models.md
+    section 32)."""
+    import tomllib
+    from importlib.resources import files
+
+    from wingbeat.studies.sensitivity import design_sensitivities
+
+    data = tomllib.loads(files("wingbeat.cases").joinpath("drag_parity.toml").read_text())
+    keys = ["transmission.crank_length", "wings.rotation.hinge_stiffness", "drive.frequency"]
+    res = design_sensitivities(data, keys, (), check=True)
+    assert res.success, res.message
+    exact, diff = res.log_sensitivity, res.difference_log_sensitivity
+    names = list(res.metrics)
+    for i, name in enumerate(names):
+        scale = np.max(np.abs(diff[i]))
+        two_wing = name in ("amplitude_difference", "mean_roll_torque") or name.startswith("rms_")
+        tol = 2e-4 if two_wing else 5e-5 if name.startswith("rotation_lag") else 1e-5
+        assert np.max(np.abs(exact[i] - diff[i])) <= tol * scale, (name, exact[i], diff[i])
+    # the stroke rises with the drive frequency and falls with the hinge stiffness
+    s = names.index("stroke_pp_left")
+    assert exact[s, 2] > 1.0 and exact[s, 1] < -1.0
+    assert 0 < res.max_floquet_multiplier < 1
+
+
+def test_mfi_thorax_sensitivities_equal_central_differences():
+    """mfi-thorax (the two-actuator thorax driven by spar sinusoids, symmetric wings) to
+    the drive frequency, the spar stiffness and the wings' inertia. Criterion: every
+    log-sensitivity of the metrics that are not zero by symmetry within 1e-5 relative
+    (+1e-6); measured 2026-12-23 at most 1.4e-6 relative (rotation amplitude, left, per
+    spar stiffness), the rest below 3e-7. The stroke difference and the airframe torques
+    are zero by the design's mirror symmetry (1e-15 rad, 1e-20 N·m: round-off), so their
+    differences are round-off over a step and only the values are checked."""
+    import tomllib
+    from importlib.resources import files
+
+    from wingbeat.studies.sensitivity import design_sensitivities
+
+    data = tomllib.loads(files("wingbeat.cases").joinpath("mfi_thorax.toml").read_text())
+    keys = ["drive.frequency", "transmission.spar_stiffness", "wings.inertia_zz"]
+    res = design_sensitivities(data, keys, (), check=True)
+    assert res.success, res.message
+    names = list(res.metrics)
+    zero = [i for i, n in enumerate(names) if n == "amplitude_difference" or "_torque" in n]
+    assert len(zero) == 5
+    assert np.all(np.abs(res.value[names.index("amplitude_difference")]) < 1e-12)
+    assert np.all(np.abs(res.value[zero[1:]]) < 1e-15)
+    _log_agrees(res, [i for i in range(len(names)) if i not in zero])
+    s = names.index("stroke_pp_left")
+    assert res.value[s] == pytest.approx(res.value[names.index("stroke_pp_right")], rel=1e-12)

@@ -76,6 +76,7 @@ __all__ = [
     "FixedPoint",
     "FixedPointOptions",
     "MetricSensitivities",
+    "floquet_modulus_derivative",
     "metric_sensitivities",
     "orbit_samples",
     "refined_peak",
@@ -199,6 +200,62 @@ def _state_jacobian(build, settings, y, monodromy, info, p, data=None):
     return jnp.where(info[0] > 0.5, dy_dp, jnp.nan)
 
 
+@eqx.filter_jit
+def _monodromy_derivative(build, settings, y, p, data, dy_dp):
+    """dM/dp_k (n_p, m, m): the monodromy M = ∂Φ_T/∂y at y*(p), differentiated along
+    (dy*/dp_k, e_k) — forward mode over the forward-mode Jacobian of the period map."""
+
+    def monodromy(yy, q):
+        return jax.jacfwd(lambda y0: _period_map(build, settings, y0, q, data)[0])(yy)
+
+    def along(dy, dq):
+        return jax.jvp(monodromy, (y, p), (dy, dq))[1]
+
+    return jax.vmap(along)(dy_dp.T, jnp.eye(p.shape[0], dtype=dy_dp.dtype))
+
+
+def floquet_modulus_derivative(monodromy, d_monodromy, tie_tolerance=1e-9):
+    """Largest Floquet multiplier modulus ρ = max |μ| of a monodromy matrix and its
+    derivative (numpy, at a result).
+
+    For a simple eigenvalue μ with right and left eigenvectors v, w,
+    ``dμ = wᴴ dM v / (wᴴ v)`` and ``dρ = Re(μ̄ dμ) / |μ|`` (a complex pair shares its
+    modulus, so either member gives the same dρ).
+
+    Parameters
+    ----------
+    monodromy : (m, m) M [-]
+    d_monodromy : (n_p, m, m) dM/dp_k [per parameter unit]
+    tie_tolerance : two multipliers of the largest modulus that are not a conjugate pair
+        (relative to ρ) make ρ a maximum of two smooth functions, which has a kink
+
+    Returns
+    -------
+    rho : float [-]; d_rho : (n_p,) [per parameter unit], NaN at a kink or where μ is not
+    simple (wᴴ v = 0)
+    """
+    import scipy.linalg
+
+    a = np.asarray(monodromy, dtype=float)
+    dm = np.asarray(d_monodromy, dtype=float)
+    mu, left, right = scipy.linalg.eig(a, left=True, right=True)
+    order = np.argsort(-np.abs(mu))
+    i = order[0]
+    rho = float(np.abs(mu[i]))
+    nan = np.full(dm.shape[0], np.nan)
+    if len(mu) > 1:
+        j = order[1]
+        pair = abs(mu[j] - np.conj(mu[i])) <= tie_tolerance * max(rho, 1e-300) and mu[i].imag != 0
+        if not pair and abs(np.abs(mu[j]) - rho) <= tie_tolerance * max(rho, 1e-300):
+            return rho, nan
+    v, w = right[:, i], left[:, i]
+    denom = np.conj(w) @ v
+    if rho == 0 or abs(denom) <= 1e-12 * np.linalg.norm(w) * np.linalg.norm(v):
+        return rho, nan
+    d_mu = np.einsum("i,kij,j->k", np.conj(w), dm, v) / denom
+    return rho, np.real(np.conj(mu[i]) * d_mu) / rho
+
+
 def _default_scale(y):
     mag = jnp.abs(y)
     return jnp.maximum(mag, 1e-3 * jnp.max(mag) + 1e-30)
@@ -319,6 +376,8 @@ class MetricSensitivities(Status):
     residual : scaled shooting residual at y* [-]; iterations : chord steps
     success, message : failures (no steady state, M − I singular) give success False,
         NaN values and the reason in ``message``
+    floquet_modulus_jacobian : (n_p,) d max|μ| / dp [per parameter unit] when asked for
+        (``floquet=True``), else None; NaN where the largest modulus has a kink
     """
 
     names: tuple[str, ...]
@@ -337,6 +396,7 @@ class MetricSensitivities(Status):
     iterations: int
     success: bool
     message: str
+    floquet_modulus_jacobian: np.ndarray | None = None
 
     def to_xarray(self) -> xr.Dataset:
         """Dataset over ``metric`` × ``parameter`` (and ``state``), units as attributes."""
@@ -372,6 +432,12 @@ class MetricSensitivities(Status):
                 {"long_name": "d steady state / d parameter", "units": "SI / parameter_unit"},
             ),
         }  # fmt: skip
+        if self.floquet_modulus_jacobian is not None:
+            data["floquet_modulus_jacobian"] = xr.Variable(
+                ("parameter",), self.floquet_modulus_jacobian,
+                {"long_name": "d max |Floquet multiplier| / d parameter",
+                 "units": "1 / parameter_unit"},
+            )  # fmt: skip
         attrs = {
             **self.status_attrs(),
             "period_s": self.period,
@@ -436,6 +502,7 @@ def metric_sensitivities(
     options: FixedPointOptions = FixedPointOptions(),  # noqa: B008 (frozen, hashable)
     data=None,
     derivative_options: FixedPointOptions | None = None,
+    floquet: bool = False,
 ) -> MetricSensitivities:
     """Value and exact derivatives of a cycle metric of the periodic steady state.
 
@@ -473,6 +540,10 @@ def metric_sensitivities(
         forward-mode tangents, so the derivatives are less accurate than the orbit at the
         same tolerance; tighter options here buy them accuracy at the cost of steps, not
         of a compilation (docs/models.md section 32)
+    floquet : also the derivative of the largest Floquet multiplier modulus
+        (``floquet_modulus_jacobian``): the monodromy differentiated along
+        (dy*/dp, e_k), second-order forward mode through the period map — one more
+        compiled program, whose cost grows with the number of states
     data : pytree of arrays, optional
         Then the system is ``build(params, data)``: arrays it reads that are **not**
         differentiated (their tangents are dropped), passed to the compiled program as
@@ -545,6 +616,11 @@ def metric_sensitivities(
     if not (np.all(np.isfinite(value)) and np.all(np.isfinite(jac))):
         return failed("the metric or its derivative is not finite at the steady state",
                       value.size, mults, res, iters)  # fmt: skip
+    d_rho = None
+    if floquet:
+        d_mono = _monodromy_derivative(_Build(build, params), settings, y_star,
+                                       jnp.asarray(flat), data, dy_dp)  # fmt: skip
+        _, d_rho = floquet_modulus_derivative(monodromy, d_mono)
     mnames = _metric_names(metric_names, value.size)
     with np.errstate(divide="ignore", invalid="ignore"):
         log_s = np.where(value[:, None] != 0, jac * flat[None, :] / value[:, None], np.nan)
@@ -553,7 +629,7 @@ def metric_sensitivities(
         metric_units=_units(metric_units, mnames, "metric_units"), value=value, jacobian=jac,
         log_sensitivity=log_s, state=np.asarray(y_star), state_jacobian=np.asarray(dy_dp),
         period=period, floquet_multipliers=mults, residual=res, iterations=int(iters),
-        success=True, message=CONVERGED,
+        success=True, message=CONVERGED, floquet_modulus_jacobian=d_rho,
     )  # fmt: skip
 
 

@@ -526,7 +526,11 @@ def sensitivity_cmd(
     ] = None,
     metric: Annotated[
         list[str] | None,
-        typer.Option("--metric", help="Cycle metric (repeat; default: all of the sweep's)."),
+        typer.Option(
+            "--metric",
+            help="Cycle metric (repeat; default: all but max_floquet_multiplier, which is "
+            "differentiated only when named).",
+        ),
     ] = None,
     check: Annotated[
         bool,

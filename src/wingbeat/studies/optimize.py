@@ -222,6 +222,7 @@ def prepare_optimization(
     resolved = validate(design_data, design_source)
     try:
         available = sensitivity_metrics(resolved)
+        available.pop("max_floquet_multiplier", None)  # checked, not optimised (below)
     except DesignError as err:
         raise DesignError("optimize.design", spec.optimize.design, err.problem,
                           err.allowed) from None  # fmt: skip
@@ -231,9 +232,11 @@ def prepare_optimization(
         out = tuple(_names(names))
         for i, m in enumerate(out):
             if m == "max_floquet_multiplier":
-                raise DesignError(where, m, "is not differentiable (no derivative of a "
-                                  "Floquet modulus yet)", "use optimize.require_stable = "
-                                  "true to require a stable optimum")  # fmt: skip
+                raise DesignError(where, m, "is checked, not optimised (its derivative "
+                                  "is a second-order program of its own: `wingbeat "
+                                  "sensitivity --metric max_floquet_multiplier`)",
+                                  "use optimize.require_stable = true to require a stable "
+                                  "optimum")  # fmt: skip
             if m not in available:
                 at = where if len(out) == 1 else f"{where}[{i}]"
                 raise DesignError(at, m, "is not a cycle metric of this design",

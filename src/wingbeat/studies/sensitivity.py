@@ -47,6 +47,7 @@ from wingbeat.design.values import apply_values
 from wingbeat.errors import DesignError, WingbeatError
 
 __all__ = [
+    "FLOQUET",
     "PRESCRIBED_STROKE_METRICS",
     "DesignSensitivities",
     "SensitivityProblem",
@@ -55,6 +56,11 @@ __all__ = [
     "prepare_sensitivities",
     "sensitivity_metrics",
 ]
+
+FLOQUET = "max_floquet_multiplier"
+"""The largest Floquet multiplier modulus: differentiated by a second-order program of its
+own (:func:`wingbeat.analysis.sensitivity.floquet_modulus_derivative`), so only when
+asked for by name."""
 
 _EXTREMES = ("stroke_pp_", "rotation_amp_")
 """Metric names built from sampled extremes (refined by a parabola here)."""
@@ -319,8 +325,9 @@ def _key_table(resolved, data: dict, keys: Sequence[str]):
 # ----------------------------------------------------------------------------------------
 def sensitivity_metrics(resolved) -> dict[str, str]:
     """The cycle metrics :func:`design_sensitivities` differentiates for this design,
-    name -> SI unit: for a forced design the sweep's metrics without the Floquet
-    multiplier; for a crank drive (an autonomous orbit whose period is its own) the
+    name -> SI unit: for a forced design the sweep's metrics (the largest Floquet
+    multiplier modulus :data:`FLOQUET` among them, computed only when asked for: it is
+    not in the default set); for a crank drive (an autonomous orbit whose period is its own) the
     frequency, the motor torque and speed peaks and the stroke
     (:data:`wingbeat.analysis.crank_sensitivity.CRANK_METRICS`); for a prescribed stroke
     :data:`PRESCRIBED_STROKE_METRICS`. DesignError for any other autonomous design."""
@@ -333,7 +340,7 @@ def sensitivity_metrics(resolved) -> dict[str, str]:
 
         return dict(CRANK_METRICS)
     if getattr(drive, "prescribes_stroke", False):
-        return dict(PRESCRIBED_STROKE_METRICS)
+        return {**PRESCRIBED_STROKE_METRICS, FLOQUET: "1"}
     if resolved.system.autonomous:
         raise DesignError(
             "drive.type", drive.type,
@@ -342,8 +349,7 @@ def sensitivity_metrics(resolved) -> dict[str, str]:
             'a "sinusoid", "spar-sinusoids" or "prescribed-stroke" drive, or a "dc-supply" '
             "crank drive",
         )  # fmt: skip
-    units = sweep_point(resolved).units
-    return {k: u for k, u in units.items() if k != "max_floquet_multiplier"}
+    return dict(sweep_point(resolved).units)
 
 
 @functools.lru_cache(maxsize=16)
@@ -523,7 +529,7 @@ def prepare_sensitivities(
     keys = tuple(keys)
     resolved = validate(data, source)
     available = sensitivity_metrics(resolved)
-    names = tuple(metrics) or tuple(available)
+    names = tuple(metrics) or tuple(m for m in available if m != FLOQUET)
     for m in names:
         if m not in available:
             raise DesignError(
@@ -601,13 +607,17 @@ def design_sensitivities(
         # CrankDrive of `wingbeat run` has the same equations, other leaves)
         general = arrays_as_leaves(build_system(resolved.design))
         return _crank_sensitivities(prob, general, check, difference_step, say, t0)
+    # the metric vector's rows (one that is not reported if only the Floquet modulus is)
+    core = tuple(m for m in prob.metrics if m != FLOQUET)
+    core = core or (next(m for m in sensitivity_metrics(resolved) if m != FLOQUET),)
+    floquet = FLOQUET in prob.metrics
     if getattr(resolved.design.drive, "prescribes_stroke", False):
         from wingbeat.studies.tec_vehicle import design_shoulders
 
         arms = tuple(tuple(float(x) for x in a) for a in design_shoulders(resolved.design))
-        metric = _prescribed_stroke_vector(arms, prob.metrics)
+        metric = _prescribed_stroke_vector(arms, core)
     else:
-        metric = _metric_vector(sweep_point(resolved).metrics, prob.metrics)
+        metric = _metric_vector(sweep_point(resolved).metrics, core)
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
     tight = FixedPointOptions(rtol=solver.rtol * DERIVATIVE_TOLERANCE_FACTOR,
                               atol=solver.absolute_tolerance * DERIVATIVE_TOLERANCE_FACTOR)  # fmt: skip
@@ -615,19 +625,18 @@ def design_sensitivities(
     expansion = _Expansion(base, prob.tangents, prob.p0)
     res = metric_sensitivities(
         expansion, jnp.asarray(prob.p0), metric,
-        base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=prob.metrics,
-        metric_units=prob.metric_units, transient_periods=solver.transient_periods,
-        n_samples=solver.samples_per_period, options=options, data=expansion.data(),
-        derivative_options=tight,
+        base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
+        transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
+        options=options, data=expansion.data(), derivative_options=tight, floquet=floquet,
     )  # fmt: skip
     diff = None
     if check and res.success:
         diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units,
                             len(prob.metrics), prob.source, difference_step, say,
-                            _steady_evaluator(metric))  # fmt: skip
+                            _steady_evaluator(metric, core, prob.metrics))  # fmt: skip
     mult = float(np.max(np.abs(res.floquet_multipliers))) if res.success else float("nan")
-    jac = np.array(res.jacobian, dtype=float)
-    kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and res.value[i] == 0]
+    value, jac = _in_order(prob.metrics, core, res, mult)
+    kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and value[i] == 0]
     jac[kinked] = np.nan  # an RMS of zero (a symmetric design's torque) has a kink, no slope
     if diff is not None:
         diff = np.array(diff, dtype=float)
@@ -635,8 +644,8 @@ def design_sensitivities(
     return DesignSensitivities(
         source=prob.source, keys=prob.keys, key_units=prob.key_units,
         key_values=prob.key_values, si_units=prob.si_units, metrics=prob.metrics,
-        metric_units=prob.metric_units, value=res.value, jacobian=jac,
-        log_sensitivity=_log(jac, res.value, prob.p0), difference_jacobian=diff,
+        metric_units=prob.metric_units, value=value, jacobian=jac,
+        log_sensitivity=_log(jac, value, prob.p0), difference_jacobian=diff,
         difference_step=float(difference_step), max_floquet_multiplier=mult,
         period=res.period, elapsed=time.perf_counter() - t0, success=res.success,
         message=CONVERGED if res.success else res.message,
@@ -680,10 +689,26 @@ at the design's own tolerance the solve's error, divided by the step, is of the 
 shown; a hundred times tighter it is 1e-7."""
 
 
-def _steady_evaluator(metric):
+def _in_order(names, core, res, mult):
+    """(values, Jacobian) of ``names`` from the metric vector's rows (``core``) and the
+    Floquet modulus's (``res.floquet_modulus_jacobian``)."""
+    n_p = res.jacobian.shape[1]
+    value, jac = np.empty(len(names)), np.empty((len(names), n_p))
+    for i, n in enumerate(names):
+        if n == FLOQUET:
+            value[i] = mult
+            d = res.floquet_modulus_jacobian
+            jac[i] = np.nan if d is None or not res.success else d
+        else:
+            value[i] = res.value[core.index(n)]
+            jac[i] = res.jacobian[core.index(n)]
+    return value, jac
+
+
+def _steady_evaluator(metric, core, names):
     """``evaluate`` for :func:`_differences` of a forced design: solved as ``wingbeat run``
     solves it, at the design's tolerances × :data:`CHECK_TOLERANCE_FACTOR`, then the
-    metric vector."""
+    metric vector (rows ``core``) and the Floquet modulus, as ``names``."""
     import equinox as eqx
     import jax.numpy as jnp
 
@@ -702,7 +727,9 @@ def _steady_evaluator(metric):
         sol = solve(system, tight)
         if not sol.success:
             return None
-        return compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state))
+        m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))
+        rho = float(np.max(np.abs(sol.floquet_multipliers)))
+        return np.array([rho if n == FLOQUET else m[core.index(n)] for n in names])
 
     return evaluate
 
