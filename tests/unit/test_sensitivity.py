@@ -10,6 +10,7 @@ oscillator is checked against central differences of the full steady-state solve
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -148,6 +149,56 @@ def test_duffing_sensitivities_equal_finite_differences_of_the_full_solve():
     fd = _fd(full, DUF_P)
     np.testing.assert_allclose(s.state_jacobian, fd[:2], rtol=1e-5, atol=1e-9)
     np.testing.assert_allclose(s.jacobian, fd[2:], rtol=1e-5, atol=1e-9)
+
+
+class QuadraticDrag(eqx.Module):
+    """ẍ = sin(ω t) − c_q |ẋ| ẋ − k x: the quasi-steady drag's |v|v, whose second
+    derivative jumps at every reversal of ẋ (the tangent equation's Jacobian has a kink
+    there, the orbit's does not)."""
+
+    k: jnp.ndarray
+    cq: jnp.ndarray
+    omega: jnp.ndarray
+
+    def vector_field(self, t, y, args=None):
+        x, v = y
+        return jnp.stack([v, jnp.sin(self.omega * t) - self.cq * jnp.abs(v) * v - self.k * x])
+
+    @property
+    def period(self):
+        return 2 * jnp.pi / self.omega
+
+
+def test_tangents_under_step_control_through_drag_reversals():
+    """The variational equations integrated with the orbit under one step control
+    (``_Tangents``) on a forced oscillator with |v|v drag, at rtol 1e-8: the Jacobian of
+    the cycle means of x² and of the drag's power against central differences
+    (h = 1e-4 p) of the full solve at rtol 1e-12. Criterion normwise per row 1e-6;
+    measured 2026-12-24 at most 1e-7 of the row's largest entry."""
+    p0 = {"cq": 0.8, "k": 2.0, "omega": np.pi}
+
+    def build(p):
+        return QuadraticDrag(*(jnp.asarray(p[n]) for n in ("k", "cq", "omega")))
+
+    def metric(system, ts, ys):
+        v = ys[:-1, 1]
+        return jnp.stack([jnp.mean(ys[:-1, 0] ** 2), jnp.mean(system.cq * jnp.abs(v) ** 3)])
+
+    s = metric_sensitivities(build, p0, metric, jnp.zeros(2), transient_periods=20,
+                             n_samples=129, options=FixedPointOptions(rtol=1e-8, atol=1e-11))  # fmt: skip
+    assert s.success, s.message
+
+    def full(p):
+        sol = periodic_steady_state(build(p), jnp.zeros(2), transient_periods=40,
+                                    n_samples=129, rtol=1e-12, atol=1e-15)  # fmt: skip
+        assert sol.success, sol.message
+        return metric(build(p), jnp.asarray(sol.time), jnp.asarray(sol.state))
+
+    fd = _fd(full, p0, rel=1e-4)
+    err = np.max(np.abs(s.jacobian - fd), axis=1) / np.max(np.abs(fd), axis=1)
+    assert np.all(err < 1e-6), err
+    # driven above resonance (ω² > k): x² rises with the stiffness, falls with ω and c_q
+    assert s.jacobian[0, 1] > 0 and s.jacobian[0, 2] < 0 and s.jacobian[0, 0] < 0
 
 
 # ----------------------------------------------------------------------------------------

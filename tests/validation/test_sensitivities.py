@@ -4,14 +4,16 @@ The hybrid-actuator design (forced at 30 Hz, symmetric at δ2 = 0) differentiate
 respect to three keys of three components — the drive frequency, the actuator's
 stiffness and the four-bar's input link L1 — by the CLI in this process with
 ``--check``: the exact sensitivities (the build by ``jax.jvp``, the steady state by the
-implicit function theorem, refined and differentiated at the design's rtol × 1e-2)
-against central differences of the full solve, in which each key is written into the
-design file at p (1 ± 1e-4), validated and solved again as ``wingbeat run`` solves it,
-at the design's rtol × 1e-2. Criterion for every finite log-sensitivity ℓ:
-|ℓ − ℓ_diff| ≤ 1e-5 |ℓ_diff| + 1e-6. Measured 2026-12-23: at most 1.8e-6 relative
-(mean power per L1: 0.6742244 against 0.6742232 W/m); at the design's own rtol 1e-9 the
-exact values were 1e-5 off (0.674216: the integrator controls the orbit's error, not its
-tangents').
+implicit function theorem, its tangents integrated with the orbit under one step
+control at the design's rtol) against central differences of the full solve, in which
+each key is written into the design file at p (1 ± 1e-4), validated and solved again as
+``wingbeat run`` solves it, at the design's rtol × 1e-2. Criterion for every finite
+log-sensitivity ℓ: |ℓ − ℓ_diff| ≤ 1e-5 |ℓ_diff| + 1e-6. Measured 2026-12-24: every finite
+log-sensitivity within 1.2e-6 absolute: at most 1.7e-6 relative where |ℓ| > 0.1 (mean
+power per L1: 0.6895317 against 0.6895306), and the stroke per frequency (ℓ = −0.0059)
+within 6.5e-8. Before the tangents were under step control (forward mode through the
+integrator, the orbit's steps frozen) they were 1e-5 off at the design's rtol (mean
+power per L1 0.674216 against 0.6742232 W/m) and 1.8e-6 at 1e-2 of it.
 
 The case's own run is requested first: its steady-state solve is the one the
 sensitivity's first solve reuses (one compilation per session).
@@ -58,7 +60,7 @@ def test_exact_sensitivities_equal_central_differences(hybrid_sensitivity):
     # stroke, lift and power per wing (zero metrics have no log-sensitivity)
     assert finite.sum() >= 12, names
     err = np.abs(exact[finite] - diff[finite])
-    assert np.all(err <= 1e-5 * np.abs(diff[finite]) + 1e-6), (exact, diff)  # measured 1.8e-6
+    assert np.all(err <= 1e-5 * np.abs(diff[finite]) + 1e-6), (exact, diff)
     # the frequency moves the lift about as the square of the wing speed f·Φ
     lift = names.index("mean_lift_left")
     stroke = names.index("stroke_pp_left")
@@ -102,11 +104,13 @@ def test_floquet_modulus_derivative_equals_central_differences(hybrid_sensitivit
     first-order perturbation — against central differences of the multipliers of the full
     solve; the other metrics as in the CLI's call (same compiled program). Named
     explicitly: it is not in the default set. Criterion 1e-3 relative per entry, measured
-    2026-12-23 at most 2.5e-4 (frequency: 7.03574 against 7.03753): the monodromy
+    2026-12-24 at most 3.4e-4 (frequency: 7.0351 against 7.0375): the monodromy
     carries the Jacobian of the quasi-steady drag's |w|w, whose second derivative (in
-    dM/dp) is a sign that flips at each stroke reversal, so the second-order tangents lose
-    more order there than the first-order ones (1.8e-6 above); on a smooth system the
-    same rule meets the closed form to 1e-7 (tests/unit/test_sensitivity.py)."""
+    dM/dp) is a sign that flips at each stroke reversal, and this stage is forward mode
+    through the integrator (the orbit's steps, the tangents' own error not controlled,
+    unlike the first-order ones above), all of it at the design's rtol × 1e-2; on a
+    smooth system the same rule meets the closed form to 1e-7
+    (tests/unit/test_sensitivity.py)."""
     import tomllib
 
     from wingbeat.cases import CASES
@@ -183,9 +187,12 @@ def test_prescribed_stroke_sensitivities_equal_central_differences():
     """tec-free-play (the stroke prescribed, each wing pitching on its root spring behind
     the servo's ±3° free play, the smooth backlash law): wing pitch, mid-stroke angle of
     attack, thrust and stroke power against central differences of the full solve for the
-    root stiffness, the servo's backlash and the drive frequency. Measured 2026-12-23 at
-    the design's rtol (before the derivative stage was tightened): 3e-6 relative except
-    the backlash column (3e-5–1e-4: the tangent error this tightening removes). The
+    root stiffness, the servo's backlash and the drive frequency. Measured 2026-12-24:
+    the entries with |ℓ| > 0.1 at most 3e-7 relative; the smaller ones (|ℓ| 5e-4-0.03:
+    the backlash column, thrust per stiffness) within 3e-7 absolute (pitch amplitude per
+    backlash 0.0098695 against 0.0098698).
+    With forward mode through the integrator at the design's rtol that column was
+    3e-5-1e-4 off. The
     moments about the centre of mass are zero by the design's symmetry (both servos at
     the same twist, a symmetric stroke): their values and derivatives are checked as
     zero to the solve's accuracy instead, against the thrust's lever arm."""
@@ -222,17 +229,18 @@ def test_prescribed_stroke_sensitivities_equal_central_differences():
 def test_drag_parity_sensitivities_equal_central_differences():
     """drag-parity (Uncut PARITy, 8 states, two wings with fabricated asymmetry) to the
     crank length, the hinge stiffness and the drive frequency. Criterion per metric row:
-    every log-sensitivity within 1e-5 of the row's largest |ℓ| (normwise) for the stroke,
-    rotation amplitude, lift, mean yaw torque and power; 5e-5 for the rotation lags; 2e-4
-    for the differences of the two wings (stroke difference, roll torque: a
-    near-cancellation of 3.4e-9 N·m between wings of 1e-6 N·m) and the RMS torques.
-    Measured 2026-12-23: the first group at most 5.1e-6 of its row's largest (stroke pp
-    left, frequency: 1.669386 against 1.669377), the lags 1.0e-5 and 2.4e-5, the last
-    group up to 9.6e-5 (mean roll torque). The differences themselves are consistent:
-    h = 1e-4 and 3e-4 agree to 1e-6, so the rest is the exact stage's — the quasi-steady
-    drag's |v|v has a second derivative that jumps at each stroke reversal, where the
-    tangent's integration loses order under steps chosen for the orbit (docs/models.md
-    section 32)."""
+    every log-sensitivity within 1e-5 of the row's largest |ℓ| (normwise), except the
+    mean roll torque, 5e-5: it is a near-cancellation of 3.4e-9 N·m between wings of
+    1e-6 N·m, so its value, and the differences' log-sensitivities divided by it, resolve
+    only about 3e-5 at the design's rtol (two runs with the exact stage at rtol and at
+    1e-2 rtol moved the differences' row by 3e-5). Measured 2026-12-24: stroke, rotation
+    amplitude and lag, lift and power per wing at most 5.6e-7 of their row's largest
+    (stroke pp left, frequency: 1.6693775 against 1.6693771), the stroke difference and
+    the RMS and mean yaw torques 2.2e-6-4.1e-6, the mean roll torque 2.1e-5. The
+    tangents are integrated with the orbit under one step control; with forward mode
+    through the integrator (the orbit's steps frozen) the lags were 2.4e-5 and the roll
+    torque 9.6e-5 off, because the quasi-steady drag's |v|v has a second derivative that
+    jumps at each stroke reversal (docs/models.md section 32)."""
     import tomllib
     from importlib.resources import files
 
@@ -246,8 +254,7 @@ def test_drag_parity_sensitivities_equal_central_differences():
     names = list(res.metrics)
     for i, name in enumerate(names):
         scale = np.max(np.abs(diff[i]))
-        two_wing = name in ("amplitude_difference", "mean_roll_torque") or name.startswith("rms_")
-        tol = 2e-4 if two_wing else 5e-5 if name.startswith("rotation_lag") else 1e-5
+        tol = 5e-5 if name == "mean_roll_torque" else 1e-5
         assert np.max(np.abs(exact[i] - diff[i])) <= tol * scale, (name, exact[i], diff[i])
     # the stroke rises with the drive frequency and falls with the hinge stiffness
     s = names.index("stroke_pp_left")

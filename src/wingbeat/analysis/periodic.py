@@ -137,7 +137,7 @@ class PeriodicSolution(Status):
         return float(np.max(np.abs(m))) if m.size else 0.0
 
 
-def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None):
+def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None, norm=None):
     return diffrax.diffeqsolve(
         diffrax.ODETerm(model.vector_field),
         diffrax.Tsit5(),
@@ -149,7 +149,11 @@ def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None):
         # dtmin: a state gone non-finite (e.g. a linkage driven through toggle) makes
         # every step fail; stop there instead of shrinking the step until max_steps
         stepsize_controller=diffrax.PIDController(
-            rtol=rtol, atol=atol, dtmin=(t1 - t0) * 1e-10, force_dtmin=False
+            rtol=rtol,
+            atol=atol,
+            dtmin=(t1 - t0) * 1e-10,
+            force_dtmin=False,
+            **({} if norm is None else {"norm": norm}),
         ),
         max_steps=max_steps,
         throw=False,

@@ -24,11 +24,17 @@ Newton iterations (and do not need the solve to have converged in a particular w
 
 The flow is integrated in scaled time s = t / T ∈ [0, 1] (the vector field times T), so
 a period that depends on p (a drive frequency) is an ordinary parameter of the
-integration. Flow Jacobians come from forward mode through diffrax with
-``diffrax.ForwardMode()``: the Jacobians wanted are tall (few inputs: state components
-and parameters) and forward mode differentiates the adaptive solve without storing or
-replaying its steps, whereas diffrax's default ``RecursiveCheckpointAdjoint`` supports
-reverse mode only. Reverse mode (``jax.grad``) still works through the fixed point: the
+integration. :func:`metric_sensitivities` integrates the variational equations with the
+orbit as one ODE (``_Tangents``: y' = g, Y' = g_y Y + g_p P, per log-parameter), so the
+step control sees the tangents: forward mode through diffrax differentiates the scheme
+with the orbit's steps frozen (diffrax stops gradients through the step-size
+controller), and where the tangent equation is less smooth than the orbit (the
+quasi-steady drag's |v|v at a stroke reversal) its error was 10-100x the orbit's.
+The custom rule of :func:`steady_state_fixed_point`, :func:`orbit_samples` and the
+Floquet stage use forward mode through diffrax with ``diffrax.ForwardMode()``: the
+Jacobians wanted are tall (few inputs: state components and parameters) and forward
+mode differentiates the adaptive solve without storing or replaying its steps, whereas
+diffrax's default ``RecursiveCheckpointAdjoint`` supports reverse mode only. Reverse mode (``jax.grad``) still works through the fixed point: the
 rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
 linear in dp and transposes as a matrix product.
 
@@ -43,10 +49,10 @@ Metrics built from sampled extremes (``max``/``min`` over the samples) have a ki
 the extreme moves from one sample to the next; there the derivative is that of the
 current extreme's sample only. Prefer smooth metrics (harmonic amplitudes, cycle means).
 
-Cost per evaluation: the Newton solve (chord steps, one period each, plus one
-Jacobian), the monodromy (m tangents through one period), ∂F/∂p (one tangent per
-parameter through one period), and one LU factorisation of M − I with one triangular
-solve per parameter direction.
+Cost per evaluation of :func:`metric_sensitivities`: the Newton solve (chord steps, one
+period each, plus one Jacobian), one period with m + n_p tangents (the monodromy and
+∂Φ/∂p), one LU factorisation of M − I with one triangular solve per parameter, and one
+sampled period with n_p tangents.
 """
 
 from __future__ import annotations
@@ -159,6 +165,16 @@ def _fixed_point(build, settings, p, data, y_start, scale):
     ``data``: arrays ``build(p, data)`` reads that are not differentiated (passed as
     arguments, not captured as constants, so one compilation serves every value)."""
 
+    y, root_ok, res, iters = _newton(build, settings, p, data, y_start, scale)
+    monodromy, flow_ok = jax.jacfwd(
+        lambda y0: _period_map(build, settings, y0, p, data), has_aux=True
+    )(y)
+    return y, monodromy, _info(settings, y, monodromy, root_ok & flow_ok, res, iters)
+
+
+def _newton(build, settings, p, data, y_start, scale):
+    """Chord-Newton on the shooting residual: (y*, converged, residual, iterations)."""
+
     def residual(z, _):
         return _residual(build, settings, z * scale, p, data) / scale
 
@@ -167,20 +183,20 @@ def _fixed_point(build, settings, p, data, y_start, scale):
         residual, y_start / scale, tol / 100, settings.newton_steps,
         final_residual=True, chord=True,
     )  # fmt: skip
-    y = z * scale
-    monodromy, flow_ok = jax.jacfwd(
-        lambda y0: _period_map(build, settings, y0, p, data), has_aux=True
-    )(y)
+    return z * scale, root_ok, res, iters
+
+
+def _info(settings, y, monodromy, flow_ok, res, iters):
+    """[ok, residual, iterations, min |μ − 1|] as floats: ok if converged, finite and
+    M − I not singular."""
     dist = jnp.min(jnp.abs(jnp.linalg.eigvals(monodromy) - 1.0))
     ok = (
-        root_ok
-        & flow_ok
+        flow_ok
         & jnp.all(jnp.isfinite(y))
         & jnp.all(jnp.isfinite(monodromy))
         & (dist > settings.singular_tolerance)
     )
-    info = jnp.stack([ok.astype(float), res, jnp.asarray(iters, dtype=float), dist])
-    return y, monodromy, info
+    return jnp.stack([ok.astype(float), res, jnp.asarray(iters, dtype=float), dist])
 
 
 @_fixed_point.defjvp
@@ -202,16 +218,31 @@ def _state_jacobian(build, settings, y, monodromy, info, p, data=None):
 
 @eqx.filter_jit
 def _monodromy_derivative(build, settings, y, p, data, dy_dp):
-    """dM/dp_k (n_p, m, m): the monodromy M = ∂Φ_T/∂y at y*(p), differentiated along
-    (dy*/dp_k, e_k) — forward mode over the forward-mode Jacobian of the period map."""
+    """(M, dM/dp_k (n_p, m, m)): the monodromy M = ∂Φ_T/∂y at y*(p) and its derivative
+    along (dy*/dp_k, e_k) — forward mode over the forward-mode Jacobian of the period map
+    (M as that scheme has it, so that the eigenvectors and dM are of one scheme)."""
 
     def monodromy(yy, q):
         return jax.jacfwd(lambda y0: _period_map(build, settings, y0, q, data)[0])(yy)
 
     def along(dy, dq):
-        return jax.jvp(monodromy, (y, p), (dy, dq))[1]
+        return jax.jvp(monodromy, (y, p), (dy, dq))
 
-    return jax.vmap(along)(dy_dp.T, jnp.eye(p.shape[0], dtype=dy_dp.dtype))
+    eye = jnp.eye(p.shape[0], dtype=dy_dp.dtype)
+    return jax.vmap(along, out_axes=(None, 0))(dy_dp.T, eye)
+
+
+@eqx.filter_jit
+def _floquet_stage(build, settings, p, data, y_start, scale):
+    """(M, dM/dp) for the Floquet modulus's derivative, all of one scheme: the fixed point
+    refined at ``settings``, dy*/dp by the custom rule (forward mode through the period
+    map) and the monodromy's derivative along it. Mixing in the step-controlled
+    first-order tangents of :func:`_metric_core` (another scheme's dy*/dp and M) gave
+    hybrid-actuator's d log ρ/d log f as 7.0257 against 7.0375 from differences; of one
+    scheme it is 7.0351 (2026-12-24)."""
+    y, monodromy, info = _fixed_point(build, settings, p, data, y_start, scale)
+    dy_dp = _state_jacobian(build, settings, y, monodromy, info, p, data)
+    return _monodromy_derivative(build, settings, y, p, data, dy_dp)
 
 
 def floquet_modulus_derivative(monodromy, d_monodromy, tie_tolerance=1e-9):
@@ -450,18 +481,94 @@ class MetricSensitivities(Status):
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+class _Tangents(eqx.Module):
+    """The scaled-time flow with k tangent directions, one augmented ODE:
+
+        y' = g(s, y; p),     Y' = g_y Y + g_p P
+
+    (g = T(p) f(sT(p), y; p), Y (m, k) the state's tangents, P (n_p, k) the parameters'),
+    so that the integrator's step control sees the tangents as well as the orbit."""
+
+    build: object = eqx.field(static=True)
+    p: jnp.ndarray
+    data: object
+    directions: jnp.ndarray
+
+    def vector_field(self, s, state, args=None):
+        y, tangents = state
+
+        def g(yy, q):
+            return _scaled(self.build(q, self.data)).vector_field(s, yy, None)
+
+        def along(dy, dq):
+            return jax.jvp(g, (y, self.p), (dy, dq))
+
+        primal, dy_ds = jax.vmap(along, in_axes=(1, 1), out_axes=(None, 1))(
+            tangents, self.directions
+        )
+        return primal, dy_ds
+
+
+def _max_rms(ratios):
+    """The step controller's error norm of (y, Y): the larger of the orbit's RMS and the
+    tangents' (neither is averaged away by the other's number of components)."""
+    y, tangents = ratios
+    return jnp.maximum(jnp.sqrt(jnp.mean(y**2)), jnp.sqrt(jnp.mean(tangents**2)))
+
+
+def _tangent_flow(build, settings, y0, tangents0, directions, p, data, saveat):
+    """The orbit from ``y0`` and its tangents from ``tangents0`` (m, k) along parameter
+    directions ``directions`` (n_p, k) over one scaled period, with step control on both
+    (error per component ``rtol |·| + atol``; tangents should be in state units, i.e.
+    directions scaled to the parameters' magnitudes). Returns (ys, Ys, ok)."""
+    model = _Tangents(build, p, data, directions)
+    sol = _solve(model, (y0, tangents0), 0.0, 1.0, saveat, settings.rtol, settings.atol,
+                 settings.max_steps, diffrax.ForwardMode(), norm=_max_rms)  # fmt: skip
+    ys, tangents = sol.ys
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+    return ys, tangents, ok & jnp.all(jnp.isfinite(tangents))
+
+
 @eqx.filter_jit
 def _metric_core(build, metric, settings, flat, data, y_start, scale, n_samples):
-    def total(p):
-        fp = _fixed_point(build, settings, p, data, y_start, scale)
-        system = build(p, data)
-        ts, ys, ok = orbit_samples(system, fp[0], n_samples, settings.rtol, settings.atol,
-                                   settings.max_steps)  # fmt: skip
-        value = jnp.atleast_1d(jnp.asarray(metric(system, ts, ys), dtype=float))
-        return (value, fp[0]), (value, fp, ok)
+    """Value and Jacobian of ``metric`` on the steady orbit, dy*/dp, the fixed point and
+    the sampling's flag.
 
-    (jac, dy_dp), (value, fp, samp_ok) = jax.jacfwd(total, has_aux=True)(flat)
-    return value, jac, dy_dp, fp, samp_ok
+    Not forward mode through the integrator: there the steps are those chosen for the
+    orbit (diffrax stops gradients through the step-size controller) and the tangents'
+    own error is not controlled, which loses accuracy where the tangent equation is less
+    smooth than the orbit (the quasi-steady drag's |v|v at stroke reversals). Instead the
+    variational equations are integrated with the orbit under one step control
+    (:class:`_Tangents`), per log-parameter (directions ``|p_k| e_k``, so the tangents
+    are in state units): one pass from y* with Y₀ = [I, 0] for the monodromy M and ∂Φ/∂p,
+    dy*/dp = −(M − I)⁻¹ ∂Φ/∂p, and one sampled pass from (y*, dy*/dp) for the samples'
+    tangents, which carry the metric's Jacobian by forward mode through ``metric``."""
+    y, root_ok, res, iters = _newton(build, settings, flat, data, y_start, scale)
+    m, n_p = y.shape[0], flat.shape[0]
+    pscale = jnp.where(flat != 0, jnp.abs(flat), 1.0)
+    directions = jnp.concatenate([jnp.zeros((n_p, m)), jnp.diag(pscale)], axis=1)
+    start = jnp.concatenate([jnp.eye(m), jnp.zeros((m, n_p))], axis=1)
+    _, ends, flow_ok = _tangent_flow(build, settings, y, start, directions, flat, data,
+                                     diffrax.SaveAt(t1=True))  # fmt: skip
+    monodromy, phi_p = ends[-1][:, :m], ends[-1][:, m:]
+    info = _info(settings, y, monodromy, root_ok & flow_ok, res, iters)
+    dy_dlog = -jnp.linalg.solve(monodromy - jnp.eye(m), phi_p)
+    s = jnp.linspace(0.0, 1.0, int(n_samples))
+    ys, samples, samp_ok = _tangent_flow(build, settings, y, dy_dlog, jnp.diag(pscale), flat,
+                                         data, diffrax.SaveAt(ts=s))  # fmt: skip
+
+    def of(q, yy):
+        system = build(q, data)
+        return jnp.atleast_1d(jnp.asarray(metric(system, s * system.period, yy), dtype=float))
+
+    def along(dq, dys):
+        return jax.jvp(of, (flat, ys), (dq, dys))
+
+    value, d_value = jax.vmap(along, in_axes=(1, 2), out_axes=(None, 1))(jnp.diag(pscale), samples)
+    ok = info[0] > 0.5
+    jac = jnp.where(ok, d_value / pscale, jnp.nan)
+    dy_dp = jnp.where(ok, dy_dlog / pscale, jnp.nan)
+    return value, jac, dy_dp, (y, monodromy, info), samp_ok
 
 
 def _names(params, names, n):
@@ -503,16 +610,18 @@ def metric_sensitivities(
     data=None,
     derivative_options: FixedPointOptions | None = None,
     floquet: bool = False,
+    floquet_options: FixedPointOptions | None = None,
 ) -> MetricSensitivities:
     """Value and exact derivatives of a cycle metric of the periodic steady state.
 
     The steady orbit of ``build(params)`` is found by
     :func:`~wingbeat.analysis.periodic.periodic_steady_state` (transient from ``y_guess``,
-    then shooting), refined by :func:`steady_state_fixed_point` on the scaled-time flow,
-    and sampled over one period from y*(p) (:func:`orbit_samples`). The metric's
-    Jacobian is ``jax.jacfwd`` of ``metric(build(p), ts(p), ys(y*(p), p))``: the
-    dependence through y*(p) uses the implicit-function rule, the explicit one (the
-    system's parameters, the sample times through the period) ordinary forward mode.
+    then shooting), refined by chord-Newton on the scaled-time flow, and sampled over one
+    period from y*(p). The derivatives: one pass of the orbit with m + n_p tangents
+    under one step control gives M and ∂Φ/∂p, the implicit function theorem
+    dy*/dp = −(M − I)⁻¹ ∂Φ/∂p, a sampled pass with n_p tangents from dy*/dp gives the
+    samples' derivatives, and forward mode through ``metric(build(p), ts(p), ys)`` (the
+    system's parameters, the sample times through the period) the metric's Jacobian.
 
     Parameters
     ----------
@@ -536,14 +645,17 @@ def metric_sensitivities(
         :func:`~wingbeat.analysis.periodic.periodic_steady_state`'s)
     derivative_options : FixedPointOptions, optional
         Of the fixed point refined from there, the sampled period and their derivatives
-        (default ``options``). The integrator's step control sees the orbit only, not its
-        forward-mode tangents, so the derivatives are less accurate than the orbit at the
-        same tolerance; tighter options here buy them accuracy at the cost of steps, not
-        of a compilation (docs/models.md section 32)
+        (default ``options``). The tangents are integrated with the orbit under one step
+        control (the larger of the orbit's and the tangents' error norms), so they are
+        as accurate as the orbit at the same tolerance (docs/models.md section 32)
     floquet : also the derivative of the largest Floquet multiplier modulus
         (``floquet_modulus_jacobian``): the monodromy differentiated along
         (dy*/dp, e_k), second-order forward mode through the period map — one more
-        compiled program, whose cost grows with the number of states
+        compiled program, whose cost grows with the number of states. Its steps are the
+        orbit's and its tangents' error is not controlled
+    floquet_options : FixedPointOptions, optional
+        Of that second-order stage (default: as the derivatives'); tighter tolerances
+        buy its accuracy at the cost of steps, not of a compilation
     data : pytree of arrays, optional
         Then the system is ``build(params, data)``: arrays it reads that are **not**
         differentiated (their tangents are dropped), passed to the compiled program as
@@ -618,9 +730,10 @@ def metric_sensitivities(
                       value.size, mults, res, iters)  # fmt: skip
     d_rho = None
     if floquet:
-        d_mono = _monodromy_derivative(_Build(build, params), settings, y_star,
-                                       jnp.asarray(flat), data, dy_dp)  # fmt: skip
-        _, d_rho = floquet_modulus_derivative(monodromy, d_mono)
+        second = settings if floquet_options is None else floquet_options
+        mono, d_mono = _floquet_stage(_Build(build, params), second, jnp.asarray(flat), data,
+                                      jnp.asarray(y_star), scale)  # fmt: skip
+        _, d_rho = floquet_modulus_derivative(mono, d_mono)
     mnames = _metric_names(metric_names, value.size)
     with np.errstate(divide="ignore", invalid="ignore"):
         log_s = np.where(value[:, None] != 0, jac * flat[None, :] / value[:, None], np.nan)

@@ -619,15 +619,15 @@ def design_sensitivities(
     else:
         metric = _metric_vector(sweep_point(resolved).metrics, core)
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
-    tight = FixedPointOptions(rtol=solver.rtol * DERIVATIVE_TOLERANCE_FACTOR,
-                              atol=solver.absolute_tolerance * DERIVATIVE_TOLERANCE_FACTOR)  # fmt: skip
+    tight = FixedPointOptions(rtol=solver.rtol * FLOQUET_TOLERANCE_FACTOR,
+                              atol=solver.absolute_tolerance * FLOQUET_TOLERANCE_FACTOR)  # fmt: skip
     say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
     res = metric_sensitivities(
         expansion, jnp.asarray(prob.p0), metric,
         base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
         transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
-        options=options, data=expansion.data(), derivative_options=tight, floquet=floquet,
+        options=options, data=expansion.data(), floquet=floquet, floquet_options=tight,
     )  # fmt: skip
     diff = None
     if check and res.success:
@@ -675,12 +675,12 @@ def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
     return np.stack([c if c is not None else np.full(n_k, np.nan) for c in cols], axis=1)
 
 
-DERIVATIVE_TOLERANCE_FACTOR = 1e-2
-"""The steady state is found at the design's ``rtol`` and ``atol`` (the solve ``wingbeat run``
-compiled), then refined and differentiated at these times this factor: the integrator's
-step control sees the orbit, not its forward-mode tangents, and at the design's own
-tolerance the derivatives are 1e-5 off (hybrid-actuator at rtol 1e-9: mean power per
-input link 0.674216 against 0.674224 W/m at 1e-11; docs/models.md section 32)."""
+FLOQUET_TOLERANCE_FACTOR = 1e-2
+"""The Floquet modulus's derivative (second-order forward mode through the period map,
+whose steps are the orbit's: their error is not controlled) is taken at the design's
+``rtol`` and ``atol`` times this factor. The first-order derivatives need no such factor:
+their tangents are integrated under the orbit's own step control, at the design's
+tolerances (docs/models.md section 32)."""
 
 CHECK_TOLERANCE_FACTOR = 1e-2
 """The central differences solve at the design's ``rtol`` and ``atol`` times this factor:
