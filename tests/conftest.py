@@ -17,16 +17,20 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # Set WINGBEAT_CACHE_DIR to a folder to test with the cache on.
 os.environ.setdefault("WINGBEAT_CACHE_DIR", "")
 
-MAX_MAPPINGS = 40_000
+MAX_MAPPINGS = 30_000
 """Memory mappings this process may hold before the compiled programs are released.
 
 Every program XLA compiles for the CPU keeps about 3.3 memory mappings of its own until
 its cache entry is dropped, and Linux refuses a process more than ``vm.max_map_count``
 (65,530 here). The unit suite in one process held 17,700 mappings six minutes in, and
 growing; past the limit the next mapping fails inside XLA and the process segfaults
-(three CI runs did, 96 % of the way through, in compilation, a cache read and a write). After each test module
-the count is read from /proc/self/maps and, above this many, ``jax.clear_caches()``
-releases every compiled program (the next call of a kept function compiles again)."""
+(three CI runs did, 96 % of the way through, in compilation, a cache read and a write)
+or aborts (one validation run, 2026-12-24, compiling mfi-thorax's sensitivity program
+after five other cases' in the same module; that one compilation alone grew a fresh
+process past 13,000 mappings, so the limit leaves room for one such test). After each
+test the count is read from
+/proc/self/maps and, above this many, ``jax.clear_caches()`` releases every compiled
+program (the next call of a kept function compiles again)."""
 
 
 def _mappings() -> int:
@@ -37,9 +41,9 @@ def _mappings() -> int:
         return 0
 
 
-@pytest.fixture(scope="module", autouse=True)
+@pytest.fixture(autouse=True)
 def _release_compiled_programs():
-    """After each module: release JAX's compiled programs when this process holds more
+    """After each test: release JAX's compiled programs when this process holds more
     than :data:`MAX_MAPPINGS` memory mappings (see there)."""
     yield
     if "jax" in sys.modules and _mappings() > MAX_MAPPINGS:
