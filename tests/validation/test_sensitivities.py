@@ -230,10 +230,10 @@ def test_drag_parity_sensitivities_equal_central_differences():
     """drag-parity (Uncut PARITy, 8 states, two wings with fabricated asymmetry) to the
     crank length, the hinge stiffness and the drive frequency. Criterion per metric row:
     every log-sensitivity within 1e-5 of the row's largest |ℓ| (normwise), except the
-    mean roll torque, 5e-5: it is a near-cancellation of 3.4e-9 N·m between wings of
-    1e-6 N·m, so its value, and the differences' log-sensitivities divided by it, resolve
-    only about 3e-5 at the design's rtol (two runs with the exact stage at rtol and at
-    1e-2 rtol moved the differences' row by 3e-5). Measured 2026-12-24: stroke, rotation
+    mean roll torque, 5e-5: it is the difference of the wings' torques (3.4e-9 N·m
+    between torques of 1e-6 N·m) and its derivatives cancel about 15-fold too (per
+    log-frequency 2.4e-7 N·m against about 3.5e-6 N·m per wing, estimated), so an
+    error of 1.4e-6 per wing is 2.1e-5 of the row. Measured 2026-12-24: stroke, rotation
     amplitude and lag, lift and power per wing at most 5.6e-7 of their row's largest
     (stroke pp left, frequency: 1.6693775 against 1.6693771), the stroke difference and
     the RMS and mean yaw torques 2.2e-6-4.1e-6, the mean roll torque 2.1e-5. The
