@@ -34,8 +34,8 @@ The custom rule of :func:`steady_state_fixed_point`, :func:`orbit_samples` and t
 Floquet stage use forward mode through diffrax with ``diffrax.ForwardMode()``: the
 Jacobians wanted are tall (few inputs: state components and parameters) and forward
 mode differentiates the adaptive solve without storing or replaying its steps, whereas
-diffrax's default ``RecursiveCheckpointAdjoint`` supports reverse mode only. Reverse mode (``jax.grad``) still works through the fixed point: the
-rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
+diffrax's default ``RecursiveCheckpointAdjoint`` supports reverse mode only. Reverse
+mode (``jax.grad``) still works through the fixed point: the rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
 linear in dp and transposes as a matrix product.
 
 The NaN of the earlier nested-forward-mode calibration (``studies/calibration.py``) was
