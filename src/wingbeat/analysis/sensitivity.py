@@ -35,8 +35,9 @@ Floquet stage use forward mode through diffrax with ``diffrax.ForwardMode()``: t
 Jacobians wanted are tall (few inputs: state components and parameters) and forward
 mode differentiates the adaptive solve without storing or replaying its steps, whereas
 diffrax's default ``RecursiveCheckpointAdjoint`` supports reverse mode only. Reverse
-mode (``jax.grad``) still works through the fixed point: the rule forms the Jacobian dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is
-linear in dp and transposes as a matrix product.
+mode (``jax.grad``) still works through the fixed point: the rule forms the Jacobian
+dy*/dp in forward mode and returns ``(dy*/dp) · dp``, which is linear in dp and
+transposes as a matrix product.
 
 The NaN of the earlier nested-forward-mode calibration (``studies/calibration.py``) was
 not reproduced; forward mode through ``periodic_samples`` (optimistix's own implicit
