@@ -152,3 +152,15 @@ def case_run(tmp_path_factory):
         return runs[name]
 
     return get
+
+
+def assert_log_agrees(res, rows):
+    """Each finite log-sensitivity of ``rows`` within 1e-5 relative (+1e-6) of the
+    central differences'."""
+    import numpy as np
+
+    exact, diff = res.log_sensitivity[rows], res.difference_log_sensitivity[rows]
+    assert np.array_equal(np.isfinite(exact), np.isfinite(diff))
+    ok = np.isfinite(exact)
+    err = np.abs(exact[ok] - diff[ok])
+    assert np.all(err <= 1e-5 * np.abs(diff[ok]) + 1e-6), (exact, diff)

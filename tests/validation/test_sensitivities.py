@@ -26,7 +26,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import assert_log_agrees, run_cli
 from wingbeat.reports.io import load_dataset
 
 KEYS = ("drive.frequency", "actuator.stiffness", "transmission.L1")
@@ -173,16 +173,6 @@ def test_crank_drive_sensitivities_equal_central_differences():
     assert 0 < res.max_floquet_multiplier < 1
 
 
-def _log_agrees(res, rows):
-    """Each finite log-sensitivity of ``rows`` within 1e-5 relative (+1e-6) of the
-    central differences'."""
-    exact, diff = res.log_sensitivity[rows], res.difference_log_sensitivity[rows]
-    assert np.array_equal(np.isfinite(exact), np.isfinite(diff))
-    ok = np.isfinite(exact)
-    err = np.abs(exact[ok] - diff[ok])
-    assert np.all(err <= 1e-5 * np.abs(diff[ok]) + 1e-6), (exact, diff)
-
-
 def test_prescribed_stroke_sensitivities_equal_central_differences():
     """tec-free-play (the stroke prescribed, each wing pitching on its root spring behind
     the servo's ±3° free play, the smooth backlash law): wing pitch, mid-stroke angle of
@@ -208,7 +198,7 @@ def test_prescribed_stroke_sensitivities_equal_central_differences():
     assert res.metrics == tuple(PRESCRIBED_STROKE_METRICS)
     names = list(res.metrics)
     smooth = [i for i, n in enumerate(names) if not n.endswith("_moment")]
-    _log_agrees(res, smooth)
+    assert_log_agrees(res, smooth)
     # the calibration's target: 45 deg at mid-stroke (the case file's first line)
     aoa = names.index("mid_stroke_angle_of_attack_left")
     assert np.degrees(res.value[aoa]) == pytest.approx(45.0, abs=0.01)
@@ -224,66 +214,3 @@ def test_prescribed_stroke_sensitivities_equal_central_differences():
     for i in (n for n in range(len(names)) if names[n].endswith("_moment")):
         assert abs(res.value[i]) < 1e-7 * lever
         assert np.all(np.abs(res.jacobian[i] * p) < 1e-5 * lever), names[i]
-
-
-def test_drag_parity_sensitivities_equal_central_differences():
-    """drag-parity (Uncut PARITy, 8 states, two wings with fabricated asymmetry) to the
-    crank length, the hinge stiffness and the drive frequency. Criterion per metric row:
-    every log-sensitivity within 1e-5 of the row's largest |ℓ| (normwise), except the
-    mean roll torque, 5e-5: it is the difference of the wings' torques (3.4e-9 N·m
-    between torques of 1e-6 N·m) and its derivatives cancel about 15-fold too (per
-    log-frequency 2.4e-7 N·m against about 3.5e-6 N·m per wing, estimated), so an
-    error of 1.4e-6 per wing is 2.1e-5 of the row. Measured 2026-12-24: stroke, rotation
-    amplitude and lag, lift and power per wing at most 5.6e-7 of their row's largest
-    (stroke pp left, frequency: 1.6693775 against 1.6693771), the stroke difference and
-    the RMS and mean yaw torques 2.2e-6-4.1e-6, the mean roll torque 2.1e-5. The
-    tangents are integrated with the orbit under one step control; with forward mode
-    through the integrator (the orbit's steps frozen) the lags were 2.4e-5 and the roll
-    torque 9.6e-5 off, because the quasi-steady drag's |v|v has a second derivative that
-    jumps at each stroke reversal (docs/models.md section 32)."""
-    import tomllib
-    from importlib.resources import files
-
-    from wingbeat.studies.sensitivity import design_sensitivities
-
-    data = tomllib.loads(files("wingbeat.cases").joinpath("drag_parity.toml").read_text())
-    keys = ["transmission.crank_length", "wings.rotation.hinge_stiffness", "drive.frequency"]
-    res = design_sensitivities(data, keys, (), check=True)
-    assert res.success, res.message
-    exact, diff = res.log_sensitivity, res.difference_log_sensitivity
-    names = list(res.metrics)
-    for i, name in enumerate(names):
-        scale = np.max(np.abs(diff[i]))
-        tol = 5e-5 if name == "mean_roll_torque" else 1e-5
-        assert np.max(np.abs(exact[i] - diff[i])) <= tol * scale, (name, exact[i], diff[i])
-    # the stroke rises with the drive frequency and falls with the hinge stiffness
-    s = names.index("stroke_pp_left")
-    assert exact[s, 2] > 1.0 and exact[s, 1] < -1.0
-    assert 0 < res.max_floquet_multiplier < 1
-
-
-def test_mfi_thorax_sensitivities_equal_central_differences():
-    """mfi-thorax (the two-actuator thorax driven by spar sinusoids, symmetric wings) to
-    the drive frequency, the spar stiffness and the wings' inertia. Criterion: every
-    log-sensitivity of the metrics that are not zero by symmetry within 1e-5 relative
-    (+1e-6); measured 2026-12-23 at most 1.4e-6 relative (rotation amplitude, left, per
-    spar stiffness), the rest below 3e-7. The stroke difference and the airframe torques
-    are zero by the design's mirror symmetry (1e-15 rad, 1e-20 N·m: round-off), so their
-    differences are round-off over a step and only the values are checked."""
-    import tomllib
-    from importlib.resources import files
-
-    from wingbeat.studies.sensitivity import design_sensitivities
-
-    data = tomllib.loads(files("wingbeat.cases").joinpath("mfi_thorax.toml").read_text())
-    keys = ["drive.frequency", "transmission.spar_stiffness", "wings.inertia_zz"]
-    res = design_sensitivities(data, keys, (), check=True)
-    assert res.success, res.message
-    names = list(res.metrics)
-    zero = [i for i, n in enumerate(names) if n == "amplitude_difference" or "_torque" in n]
-    assert len(zero) == 5
-    assert np.all(np.abs(res.value[names.index("amplitude_difference")]) < 1e-12)
-    assert np.all(np.abs(res.value[zero[1:]]) < 1e-15)
-    _log_agrees(res, [i for i in range(len(names)) if i not in zero])
-    s = names.index("stroke_pp_left")
-    assert res.value[s] == pytest.approx(res.value[names.index("stroke_pp_right")], rel=1e-12)
