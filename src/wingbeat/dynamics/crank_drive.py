@@ -112,13 +112,7 @@ class CrankDrive(eqx.Module):
     # -- equations of motion ---------------------------------------------------------------
     def acceleration(self, theta, theta_dot):
         """Crank angular acceleration θ̈ [rad/s²] from the Euler–Lagrange equation."""
-
-        def one(t, td):
-            q, qd = t[None], td[None]
-            Q = self.generalized_force(t, td)[None]
-            return lagrange.accelerations(self._T_vec, None, q, qd, Q)[0]
-
-        return jnp.vectorize(one)(
+        return jnp.vectorize(lambda t, td: _acceleration(self, t, td))(
             jnp.asarray(theta, dtype=float), jnp.asarray(theta_dot, dtype=float)
         )
 
@@ -192,3 +186,13 @@ class CrankDrive(eqx.Module):
 
         p_stored = jnp.vectorize(energy_rate)(theta, theta_dot, theta_ddot)
         return p_in, p_joule, p_fric, p_aero, p_stored
+
+
+@eqx.filter_jit
+def _acceleration(drive: CrankDrive, theta, theta_dot):
+    """θ̈ [rad/s²] at one scalar state: jitted, so that the nested autodiff of the
+    Euler–Lagrange equation is traced once per model structure and reused by every
+    integration, tangent pass and batch that calls it (issue 13)."""
+    q, qd = theta[None], theta_dot[None]
+    Q = drive.generalized_force(theta, theta_dot)[None]
+    return lagrange.accelerations(drive._T_vec, None, q, qd, Q)[0]
