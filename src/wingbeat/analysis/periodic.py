@@ -137,9 +137,22 @@ class PeriodicSolution(Status):
         return float(np.max(np.abs(m))) if m.size else 0.0
 
 
+@eqx.filter_jit
+def _jitted_field(model, t, y):
+    return model.vector_field(t, y)
+
+
+def jitted_term(model) -> diffrax.ODETerm:
+    """``model.vector_field`` as a diffrax term whose right-hand side is one jitted call,
+    traced once per model structure and argument shapes and reused by every solve,
+    tangent pass and batch that integrates it (issue 13: a run traced the right-hand
+    side dozens of times; the compiled program is the same)."""
+    return diffrax.ODETerm(lambda t, y, args: _jitted_field(model, jnp.asarray(t, float), y))
+
+
 def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None, norm=None):
     return diffrax.diffeqsolve(
-        diffrax.ODETerm(model.vector_field),
+        jitted_term(model),
         diffrax.Tsit5(),
         t0,
         t1,
