@@ -37,6 +37,7 @@ import pytest
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.actuators.piezo import LinearPiezoActuator
+from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.passive import LumpedPassiveAero, PassiveAeroIntegrals
 from wingbeat.aero.quasi_steady import RHO_AIR
 from wingbeat.dynamics.flapping import (
@@ -658,11 +659,15 @@ def test_power_balance_pointwise(systems, kind):
     t, q, qd = random_states(n, n=N_BATCH, seed=12)
     if kind == "baseline":
         q[:, 1], qd[:, 1] = 0.0, 0.0
-    out = ev(sys, t, q, qd)
+    assert_power_balance(ev(sys, t, q, qd), qd)
+
+
+def assert_power_balance(out, qd):
+    """``dE/dt = F ẋ + Σ M_aero·ω`` at each evaluated state, to rounding (observed ≤ 1e-15
+    of the scale)."""
     p_drive = out["F"][:, 0] * qd[:, 0]
     p_aero = np.sum(out["m_W"] * out["omega"], axis=(1, 2))
     scale = np.abs(p_drive) + np.abs(p_aero)
-    # rounding only (observed ≤ 1e-15 of the scale)
     assert np.all(np.abs(out["dEdt"] - (p_drive + p_aero)) <= 1e-11 * scale)
 
 
@@ -762,6 +767,87 @@ def test_body_loads_are_momentum_rates(free_parity):
         )
         # the torque about the stroke axis (z_B) is the transmission's drive of the wing
         assert np.all(np.abs(torque[:, 2]) > 1e-3 * np.abs(torque).max())
+
+
+# ---- g. added mass: the air's kinetic energy in T ------------------------------------------
+AIR = AddedMass.from_planform(Rectangular(span=16e-3, chord=4.5e-3), RHO_AIR)
+
+
+def with_air(sys):
+    """``sys`` with each wing's aerodynamics carrying its plate's added mass (air density;
+    the circulatory loads keep the system's own ρ, 0 when aero is off)."""
+    wings = tuple(
+        eqx.tree_at(lambda w: w.aero.added_mass, w, _arrays(AIR), is_leaf=lambda x: x is None)
+        for w in sys.wings
+    )
+    return eqx.tree_at(lambda s: s.wings, sys, wings)
+
+
+@pytest.fixture(scope="module")
+def free_parity_air(free_parity):
+    """As ``free_parity`` (aero and drive off, same start and times) with the air."""
+    sys0, ts, _ = free_parity
+    sys = with_air(sys0)
+    y0 = np.array([1e-4, 0.02, 0.3, -0.2, 0.05, 2.0, 100.0, -50.0])
+    return sys, ts, integrate(sys, y0, ts)
+
+
+def test_energy_with_added_mass_conserved(free_parity, free_parity_air):
+    """T (wings + air) + V is a first integral; the wings' own T + V is not (they trade
+    energy with the air), so the air's energy is really in the equations."""
+    sys, _, ys = free_parity_air
+    assert sys.has_added_mass
+    E = np.asarray(_energies(sys, jnp.asarray(ys)))
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-8
+    E_wings = np.asarray(_energies(free_parity[0], jnp.asarray(ys)))
+    assert np.ptp(E_wings) / E[0] > 1e-2
+    # and the motion differs from the one without air
+    assert np.max(np.abs(ys[:, 2] - free_parity[2][:, 2])) > 0.05
+
+
+def test_power_balance_with_added_mass(systems):
+    """dE/dt = F ẋ + Σ M_aero·ω with E including the air (aero and drive on)."""
+    sys = with_air(systems["parity"])
+    t, q, qd = random_states(4, n=N_BATCH, seed=12)
+    assert_power_balance(ev(sys, t, q, qd), qd)
+
+
+def test_body_loads_with_added_mass_are_momentum_rates(free_parity_air):
+    """Aero and drive off, the air on: ``torque_B = −d/dt(H_wing + H_air)``,
+    ``force_B = −d/dt(m v_cm + P_air)``, and the aerodynamic parts are the air's alone
+    (``−dH_air/dt``, ``−dP_air/dt``). Central differences as in the test above, of
+    impulses built here in numpy; same error budget and tolerance."""
+    sys, ts, ys = free_parity_air
+    rows = [np.flatnonzero(np.isclose(ts, t, rtol=0, atol=1e-12))[0] for t in T_FD]
+    out = ev(sys, ts[rows], ys[rows, :4], ys[rows, 4:])
+    I_air, L_air = np.asarray(AIR.inertia_W), np.asarray(AIR.impulse_W)
+
+    def impulses_B(y):
+        tr = sys.kinematics.transmission
+        x, q2, psi_l, psi_r, xd, q2d, psid_l, psid_r = y
+        phi = np.asarray(tr.stroke_angles(x, q2))
+        phid = np.asarray(tr.jacobian(x, q2)) @ np.array([xd, q2d])
+        R_BS = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        out = []
+        for i, (psi, psid) in enumerate(((psi_l, psid_l), (psi_r, psid_r))):
+            w = np.array([psid, -phid[i] * np.cos(psi), phid[i] * np.sin(psi)])
+            R = R_BS @ np.asarray(np_rotation(phi[i], psi))
+            v = [R @ (I_WING @ w), R @ (I_air @ w), WING_MASS * (R @ np.cross(w, CENTER)),
+                 R @ (L_air @ w)]  # fmt: skip
+            if i == 0:  # left wing mirrored: pseudo-vectors (H) and vectors (P) differ
+                v = [v[0] * [-1, 1, -1], v[1] * [-1, 1, -1], v[2] * [1, -1, 1], v[3] * [1, -1, 1]]
+            out.append(v)
+        return np.array(out)  # (wing, [H_wing, H_air, p_wing, P_air], 3)
+
+    for k, r in enumerate(rows):
+        rate = (impulses_B(ys[r + 1]) - impulses_B(ys[r - 1])) / (ts[r + 1] - ts[r - 1])
+        h_dot, p_dot = rate[:, 0] + rate[:, 1], rate[:, 2] + rate[:, 3]
+        tol_h, tol_p = 3e-7 * np.abs(h_dot).max(), 3e-7 * np.abs(p_dot).max()
+        np.testing.assert_allclose(out["torque_B"][k], -h_dot, rtol=0, atol=tol_h)
+        np.testing.assert_allclose(out["force_B"][k], -p_dot, rtol=0, atol=tol_p)
+        np.testing.assert_allclose(out["aero_torque_B"][k], -rate[:, 1], rtol=0, atol=tol_h)
+        np.testing.assert_allclose(out["aero_force_B"][k], -rate[:, 3], rtol=0, atol=tol_p)
+        assert np.abs(rate[:, 1]).max() > 0.1 * np.abs(rate[:, 0]).max()  # the air matters
 
 
 # ---- wing validation -----------------------------------------------------------------------

@@ -21,7 +21,9 @@ is loaded by quasi-steady lift and drag at that angle.
   ``r_cp = ∫c r³ dr / ∫c r² dr``), and the lift moment ``½ρ C_L φ̇² ∫c r³ dr`` about
   the horizontal axis ``e_r × z_S`` (``e_r`` the span direction).
 
-Added mass and rotational circulation are not modelled (as in the paper's model).
+Rotational circulation is not modelled, nor, by default, added mass (as in the paper's
+model); :class:`CorrelatedStrokeAero`'s ``added_mass`` switches the translational added
+mass on (:mod:`wingbeat.aero.added_mass`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel
 from wingbeat.aero.quasi_steady import RHO_AIR
 from wingbeat.errors import ParameterError
@@ -166,10 +169,23 @@ class CorrelatedStrokeAero(eqx.Module):
     ----------
     plane : StrokePlaneAero
     correlation : RotationCorrelation
+    added_mass : AddedMass or None
+        The air the broadside (90°) wing carries, or None (the paper's model). At the
+        correlated angle of attack the wing carries ``sin²α(φ)`` of it (the plate-normal
+        velocity is ``r φ̇ sin α``); the wing's own pitching is not a coordinate here, so
+        its added mass (the α̇ terms) is left out.
     """
 
     plane: StrokePlaneAero
     correlation: RotationCorrelation
+    added_mass: AddedMass | None = None
+
+    def added_mass_at(self, phi, psi):
+        """``sin²α(φ)`` × the broadside :class:`~wingbeat.aero.added_mass.AddedMass` at
+        stroke ``phi`` [rad] (``psi`` is 0 for these wings), or None."""
+        if self.added_mass is None:
+            return None
+        return self.added_mass.scaled(jnp.sin(self.correlation.angle_of_attack(phi)) ** 2)
 
     def loads(self, motion):
         """``(force_W [N], moment_W [N m])`` about the W origin."""

@@ -26,9 +26,10 @@ same model has a lumped form (:class:`LumpedPassiveAero`, Q-style coefficients a
 in Sreetharan & Wood 2010, Table I) and a strip form (:class:`StripPassiveAero`);
 the tests check they agree.
 
-Added mass is not included: the Drag PARITy paper's four-moment model has none, and
-the bundled case reproduces that model. It would enter as an acceleration-dependent
-load, i.e. as an addition to the mass matrix.
+Added mass is off by default: the Drag PARITy paper's four-moment model has none, and
+the bundled case reproduces that model. ``added_mass`` (an
+:class:`~wingbeat.aero.added_mass.AddedMass`) switches it on: the system adds the air's
+kinetic energy to the wing's, so it enters the mass matrix (:mod:`wingbeat.aero.added_mass`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel, whitney_wood2010
 from wingbeat.aero.quasi_steady import RHO_AIR
 from wingbeat.concrete import concrete
@@ -184,6 +186,8 @@ class LumpedPassiveAero(eqx.Module):
         C_rd [-], default 5.0 (Whitney & Wood 2010, after tumbling-plate data).
     rho : float
         Air density [kg/m³].
+    added_mass : AddedMass or None
+        The air the wing carries (None: no added mass, the paper's model).
 
     In the notation of Sreetharan & Wood (2010): ``Q1 = ½ρ cr3`` (M_t and M_n),
     ``½ρ c2r2`` multiplies d̂_cp C_N in M_ψ, ``½ρ rd_hinge`` multiplies C_rd in M_rd
@@ -195,9 +199,15 @@ class LumpedPassiveAero(eqx.Module):
     center_of_pressure: LinearCenterOfPressure = eqx.field(default_factory=LinearCenterOfPressure)
     rotational_damping: float = 5.0
     rho: float = RHO_AIR
+    added_mass: AddedMass | None = None
 
     def __check_init__(self):
         _check_coefficients(self.rotational_damping, self.rho)
+
+    def added_mass_at(self, phi, psi):
+        """The air the wing carries (:class:`~wingbeat.aero.added_mass.AddedMass`, the same
+        at every ``phi``, ``psi`` [rad]), or None."""
+        return self.added_mass
 
     def loads(self, motion):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin (see

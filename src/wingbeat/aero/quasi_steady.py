@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel, NormalForceSine
 
 RHO_AIR = 1.225
@@ -171,6 +172,8 @@ class RectangularWingAero(eqx.Module):
         In-plane free stream [m/s].
     rho : float
         Air density [kg/m³].
+    added_mass : AddedMass or None
+        The air the (broadside) wing carries, or None (no added mass).
     """
 
     span: float
@@ -178,6 +181,11 @@ class RectangularWingAero(eqx.Module):
     a_N: float = 3.4
     v_inf: float = 0.0
     rho: float = RHO_AIR
+    added_mass: AddedMass | None = None
+
+    def added_mass_at(self, phi, psi):
+        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
+        return self.added_mass
 
     def resisting_torque(self, phi_dot):
         """Resisting torque about the stroke axis, signed like ``phi_dot`` [N m]."""
@@ -204,6 +212,8 @@ class StripWingAero(eqx.Module):
         In-plane free stream [m/s].
     rho : float
         Air density [kg/m³].
+    added_mass : AddedMass or None
+        The air the (broadside) wing carries, or None (no added mass).
     """
 
     r: jax.Array
@@ -212,6 +222,11 @@ class StripWingAero(eqx.Module):
     coefficients: CoefficientModel
     v_inf: float = 0.0
     rho: float = RHO_AIR
+    added_mass: AddedMass | None = None
+
+    def added_mass_at(self, phi, psi):
+        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
+        return self.added_mass
 
     def resisting_torque(self, phi_dot):
         """Resisting torque about the stroke axis, signed like ``phi_dot`` [N m]."""

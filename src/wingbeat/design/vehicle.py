@@ -232,6 +232,12 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
             "drive with the other transmissions",
         )  # fmt: skip
     if kinematic:
+        if getattr(aero_t, "added_mass", False):
+            raise DesignError(
+                "aerodynamics.added_mass", True,
+                "is not modelled on a prescribed stroke (the pitch dynamics there carry no "
+                "air inertia)", "false",
+            )  # fmt: skip
         return prescribed_stroke_system(design)
     rot = wings_t.rotation
     if getattr(tr_t, "drives_rotation", False) != getattr(rot, "driven", False):
@@ -331,20 +337,24 @@ def prescribed_stroke_system(design: VehicleDesign):
 def crank_drive(design: VehicleDesign) -> CrankDrive | None:
     """The design as a 1-DOF :class:`CrankDrive` if it has exactly that structure — a
     ``dc-motor`` on a ``dc-supply`` turning a ``crank-slider`` that carries ``fixed``
-    wings with ``stroke-torque`` aerodynamics — else None. Same equations as
+    wings with quasi-steady ``stroke-torque`` aerodynamics (no inflow states) — else None.
+    Same equations as
     :func:`build_system` (``tests/unit/test_composed_systems.py``), fewer operations."""
     d = design
     if not (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
             and d.transmission.type == "crank-slider" and d.wings.rotation.type == "fixed"
-            and d.aerodynamics.type == "stroke-torque" and d.wings.type == "rectangular-plate"):  # fmt: skip
+            and d.aerodynamics.type == "stroke-torque" and d.wings.type == "rectangular-plate"
+            and not d.aerodynamics.has_states):  # fmt: skip
         return None
     system = build_system(design)
     motor = system.actuators[0]
+    air = system.wings[0].aero.added_mass_at(0.0, 0.0)  # fixed wings: the broadside air
+    wing_inertia = system.wings[0].inertia_W[1, 1] + (0.0 if air is None else air.inertia_W[1, 1])
     return CrankDrive(
         mechanism=system.kinematics.mechanism,
         motor=motor.motor,
         gear_ratio=motor.gear_ratio,
-        wing_inertia=float(system.wings[0].inertia_W[1, 1]),
+        wing_inertia=float(wing_inertia),
         aero=system.wings[0].aero,
         voltage=d.drive.voltage,
         crank_inertia=d.transmission.crank_inertia,
@@ -357,17 +367,19 @@ def _check_studies(
 ) -> None:
     st, d = design.studies, design
     trials = trials if trials is not None else ("design", *d.variants)
-    # the crank studies take one wing (mirrored): not a left-right pair
+    # the crank studies take one wing (mirrored): not a left-right pair, and quasi-steady
+    # aerodynamics (no inflow states: the crank angle is the only coordinate)
     crank = (d.actuator.type == "dc-motor" and d.drive.type == "dc-supply"
              and d.transmission.type == "crank-slider" and not d.wings.rotation.coordinates
-             and d.wings.type != "left-right")  # fmt: skip
+             and d.wings.type != "left-right"
+             and not getattr(d.aerodynamics, "has_states", False))  # fmt: skip
     for name in st.CRANK:
         if getattr(st, name) is not None and not crank:
             raise DesignError(
                 f"studies.{name}", "present",
                 "the studies run on a crank drive whose only coordinate is the crank angle",
                 "a dc-motor on a dc-supply turning a crank-slider with one (mirrored) fixed "
-                "or correlated wing, or remove the table",
+                "or correlated wing and quasi-steady aerodynamics, or remove the table",
             )  # fmt: skip
     needs = {  # beyond the crank drive every study needs
         "aero_torque": (d.aerodynamics.type == "stroke-torque" and d.transmission.type == "crank-slider",

@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.aero.added_mass import added_mass_of
 from wingbeat.aero.motion import WingMotion
 from wingbeat.aero.motion import n_states as aero_states
 from wingbeat.dynamics import lagrange
@@ -364,7 +365,8 @@ class FlappingSystem(eqx.Module):
     # -- energies ------------------------------------------------------------------------
     def kinetic_energy(self, q, qd):
         """``T`` [J] (wings, actuators and transmission inertia, through the wing angles and
-        actuator deflections: the same function the equations of motion differentiate)."""
+        actuator deflections: the same function the equations of motion differentiate;
+        with added mass, also the air the wings carry)."""
         a, ad = jax.jvp(self._angles_flat, (q,), (qd,))
         return self._wing_kinetic(a, ad)
 
@@ -451,6 +453,45 @@ class FlappingSystem(eqx.Module):
             or self.kinematics.input_inertia() is not None
         )
 
+    def _air(self, i, phi, psi):
+        """Wing i's :class:`~wingbeat.aero.added_mass.AddedMass` at (φ, ψ) [rad], or None."""
+        return added_mass_of(self.wings[i].aero, phi, psi)
+
+    @property
+    def has_added_mass(self) -> bool:
+        """True if any wing's aerodynamics carries added mass (the air's kinetic energy is
+        then part of :meth:`kinetic_energy` and of the mass matrix)."""
+        return any(self._air(i, 0.0, 0.0) is not None for i in range(len(self.wings)))
+
+    def _inertia_with_air(self, i, phi, psi):
+        """Wing i's inertia tensor plus its added inertia, wing axes [kg m²]."""
+        air = self._air(i, phi, psi)
+        inertia = self.wings[i].inertia_W
+        return inertia if air is None else inertia + air.inertia_W
+
+    def added_mass_loads_S(self, q, qd, qdd):
+        """The air's load on each wing, ``(force_S [N], moment_S [N m])`` each (n_wings, 3),
+        in its stroke frame about the W origin: ``−d/dt(R_SW P_W)`` and ``−d/dt(R_SW H_W)``
+        with the air's impulses of :mod:`wingbeat.aero.added_mass` (zeros without added
+        mass), at ``(q, q̇, q̈)``."""
+        n = len(self.wings)
+
+        def impulses(z, zd):
+            a, ad = self.wing_rates(z, zd)
+            out = []
+            for i in range(n):
+                air = self._air(i, a[i, 0], a[i, 1])
+                if air is None:
+                    out.append(jnp.zeros((2, 3)))
+                    continue
+                w = angular_velocity_W(a[i, 0], a[i, 1], ad[i, 0], ad[i, 1])
+                R = stroke_rotation(a[i, 0], a[i, 1])
+                out.append(jnp.stack([R @ (air.impulse_W @ w), R @ (air.inertia_W @ w)]))
+            return jnp.stack(out)
+
+        rates = jax.jvp(impulses, (q, qd), (qd, qdd))[1]
+        return -rates[:, 0], -rates[:, 1]
+
     def _angles_flat(self, q):
         a = self.kinematics.wing_angles(q).reshape(-1)
         if self._has_actuator_inertia:
@@ -460,9 +501,9 @@ class FlappingSystem(eqx.Module):
     def _wing_kinetic(self, a, ad):
         """``T`` in the wing angles ``a = (φ_0, ψ_0, φ_1, ψ_1, …[, x_k…])`` and their rates [J]."""
         t = 0.0
-        for i, wing in enumerate(self.wings):
+        for i in range(len(self.wings)):
             w = angular_velocity_W(a[2 * i], a[2 * i + 1], ad[2 * i], ad[2 * i + 1])
-            t = t + 0.5 * w @ wing.inertia_W @ w
+            t = t + 0.5 * w @ self._inertia_with_air(i, a[2 * i], a[2 * i + 1]) @ w
         if self._has_actuator_inertia:
             n = 2 * len(self.wings)
             x, xd = a[n:], ad[n:]
@@ -477,9 +518,9 @@ class FlappingSystem(eqx.Module):
         """Mass matrix of :meth:`_wing_kinetic`: block i is ``Jᵢᵀ Iᵢ Jᵢ``, ``Jᵢ = ∂ωᵢ/∂ȧᵢ``
         (then the actuators' own inertia on their deflections)."""
         blocks = []
-        for i, wing in enumerate(self.wings):
+        for i in range(len(self.wings)):
             J = angular_velocity_jacobian(a[2 * i], a[2 * i + 1])
-            blocks.append(J.T @ wing.inertia_W @ J)
+            blocks.append(J.T @ self._inertia_with_air(i, a[2 * i], a[2 * i + 1]) @ J)
         if self._has_actuator_inertia:
             n = 2 * len(self.wings)
             x, xd = a[n:], ad[n:]
@@ -585,7 +626,8 @@ class FlappingSystem(eqx.Module):
     def outputs(self, t, y):
         """Named quantities at state ``y`` for studies and reports (SI): ``phi``, ``psi``,
         ``phi_dot``, ``psi_dot`` (n_wings,), ``aero_moment_S`` (n_wings, 3) about the
-        shoulder in stroke axes, ``aero_stroke_torque`` (n_wings,) — the resisting torque
+        shoulder in stroke axes (with added mass, the air's inertial moment included),
+        ``aero_stroke_torque`` (n_wings,) — the resisting torque
         about the stroke axis, signed like φ̇ — and each actuator's own outputs (prefixed
         ``actuator_k_`` when there are several)."""
         q, qd = self._split(y)
@@ -594,6 +636,8 @@ class FlappingSystem(eqx.Module):
         _, m_W = self.aero_loads(q, qd, z)
         R = jax.vmap(stroke_rotation)(a[:, 0], a[:, 1])
         m_S = jnp.einsum("wij,wj->wi", R, m_W)
+        if self.has_added_mass:
+            m_S = m_S + self.added_mass_loads_S(q, qd, self.solve_accelerations(t, q, qd, z)[0])[1]
         out = {"phi": a[:, 0], "psi": a[:, 1], "phi_dot": ad[:, 0], "psi_dot": ad[:, 1],
                "aero_moment_S": m_S, "aero_stroke_torque": -m_S[:, 2]}  # fmt: skip
         x, xd = jax.jvp(self.kinematics.actuator_deflections, (q,), (qd,))
@@ -606,7 +650,8 @@ class FlappingSystem(eqx.Module):
     def power_balance(self, t, y):
         """Instantaneous powers [W] at state ``y``: ``actuator`` (work of the actuator forces,
         ``Σ F_k ẋ_k``), ``aero`` (work of the aerodynamic moments, ≤ 0 for a dissipative
-        model) and ``stored`` (``dT/dt + dV/dt``). On a solution of the equations of motion
+        model; the added mass, conservative, is not in it) and ``stored`` (``dT/dt + dV/dt``,
+        with the kinetic energy of the air the wings carry). On a solution of the equations of motion
         ``actuator + aero = stored`` holds exactly (the constraint forces do no work)."""
         q, qd = self._split(y)
         z = self._states(y) if self.n_aero_states else None
@@ -626,7 +671,8 @@ class FlappingSystem(eqx.Module):
         Returns a dict of arrays: ``force_B`` and ``torque_B`` (n_wings, 3) — total
         (aerodynamic + inertial reaction) load of each wing on the airframe, torque
         about the shoulder (common origin; shoulder offset neglected) [N], [N m];
-        ``aero_force_B``, ``aero_torque_B`` — the aerodynamic parts; ``multiplier``
+        ``aero_force_B``, ``aero_torque_B`` — the aerodynamic parts (with added mass,
+        the air's inertial load included); ``multiplier``
         — constraint loads λ. Inertial reaction: ``−dH/dt`` and ``−m a_cm`` of each
         wing, with ``H = R I ω`` about the wing-frame origin.
         """
@@ -634,6 +680,8 @@ class FlappingSystem(eqx.Module):
         z = self._states(y) if self.n_aero_states else None
         qdd, lam = self.solve_accelerations(t, q, qd, z)
         f_W, m_W = self.aero_loads(q, qd, z)
+        if self.has_added_mass:
+            air_f, air_m = self.added_mass_loads_S(q, qd, qdd)
         out = {k: [] for k in ("force_B", "torque_B", "aero_force_B", "aero_torque_B")}
         for i, wing in enumerate(self.wings):
 
@@ -653,6 +701,8 @@ class FlappingSystem(eqx.Module):
             h_dot = jax.jvp(momentum, (q, qd), (qd, qdd))[1]
             a_cm = jax.jvp(com_velocity, (q, qd), (qd, qdd))[1]
             aero_f, aero_m = R @ f_W[i], R @ m_W[i]
+            if self.has_added_mass:
+                aero_f, aero_m = aero_f + air_f[i], aero_m + air_m[i]
             force_S = aero_f - wing.mass * a_cm
             torque_S = aero_m - h_dot
             right = jnp.asarray(R_BS_RIGHT)

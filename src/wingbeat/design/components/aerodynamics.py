@@ -3,14 +3,19 @@
 the wing table, and checks that the wings' rotation is one it can work with.
 
 - ``stroke-torque`` — the resisting torque about the stroke axis of a wing held at 90°
-  (closed form ``C_N = a_N sin α`` with an in-plane free stream, Rayman et al., or strips
-  with any coefficient set); needs ``rotation = fixed``.
+  (closed form ``C_N = a_N sin α`` with an in-plane free stream, Rayman et al., strips
+  with any coefficient set, or those strips with Peters' unsteady inflow in a free
+  stream); needs ``rotation = fixed``.
 - ``passive-rotation`` — the quasi-steady blade element of passively rotating wings
   (Whitney & Wood 2010): translational lift and drag at the angle of attack the wing's
   own rotation gives, centre of pressure moving with α, rotational damping (it reads ψ
   and ψ̇ from the wing's motion, so it also serves wings whose rotation is ``driven``).
 - ``stroke-plane`` — lift and drag at an angle of attack set by the rotation
   (``correlated``: α(φ); ``fixed``: 90°), moments from ∫c r³ dr (Finio et al.).
+
+Each takes ``added_mass = true`` (default false, as in the papers' models) to add the air
+the wing carries (:mod:`wingbeat.aero.added_mass`): its kinetic energy joins the wing's, so
+the mass matrix has it and the reported aerodynamic loads include its inertial load.
 """
 
 from __future__ import annotations
@@ -19,12 +24,14 @@ from typing import Literal
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import CorrelatedStrokeAero, RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero
+from wingbeat.aero.peters import DEFAULT_INFLOW_STATES, check_inflow_states
 from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
+from wingbeat.aero.unsteady import PetersStripWingAero
 from wingbeat.design.fields import FiniteFloat, NonNegativeFloat, PositiveFloat, Quantity, Strict
 from wingbeat.errors import DesignError
 
@@ -39,16 +46,57 @@ def _needs_plate(wings, key: str, what: str):
     return wings.planform()
 
 
+def _air(table, wings):
+    """The wing's :class:`~wingbeat.aero.added_mass.AddedMass` if the table asks for it."""
+    return wings.added_mass(table.air_density) if table.added_mass else None
+
+
 class StrokeTorqueTable(Strict):
-    """``type = "stroke-torque"``: resisting torque about the stroke axis only (no force)."""
+    """``type = "stroke-torque"``: resisting torque about the stroke axis only (no force).
+
+    ``method = "peters"``: the strips of ``"strip"`` with Peters' finite-state inflow on
+    each (:mod:`wingbeat.aero.unsteady`; ``inflow_states`` per strip, a free stream > 0).
+    ``strips`` defaults to 64, or 8 for ``"peters"`` (each strip adds ``inflow_states``
+    states to the system).
+    """
 
     type: Literal["stroke-torque"]
-    method: Literal["closed-form", "strip"] = "closed-form"
+    method: Literal["closed-form", "strip", "peters"] = "closed-form"
     coefficients: CoefficientSet = "normal-sine"
     a_N: PositiveFloat = 3.4
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
     free_stream: Quantity("velocity", ge=0) = "0 m/s"
-    strips: int = Field(default=64, ge=4, le=4096)
+    strips: int | None = Field(default=None, ge=4, le=4096)
+    inflow_states: int | None = None
+    added_mass: bool = False
+
+    @property
+    def has_states(self) -> bool:
+        """True if the model carries internal (inflow) states."""
+        return self.method == "peters"
+
+    @field_validator("inflow_states")
+    @classmethod
+    def _stable_states(cls, value):
+        if value is None:
+            return value
+        try:
+            return check_inflow_states(value)
+        except DesignError as err:
+            raise ValueError(f"{err.problem} ({err.allowed})") from None
+
+    @model_validator(mode="after")
+    def _peters_keys(self):
+        if self.method != "peters":
+            if self.inflow_states is not None:
+                raise ValueError("inflow_states is a key of method = 'peters' only")
+            return self
+        if not self.free_stream > 0:
+            raise ValueError(
+                "method = 'peters' needs free_stream > 0 m/s: Peters' thin-airfoil inflow "
+                "describes a chordwise stream, not a 90-degree plate in hover"
+            )
+        return self
 
     @model_validator(mode="after")
     def _closed_form_needs_normal_sine(self):
@@ -74,12 +122,19 @@ class StrokeTorqueTable(Strict):
                                   "the closed form is for a root on the stroke axis",
                                   'wings.root_offset = "0 m", or method = "strip"')  # fmt: skip
             return RectangularWingAero(span=wings.span, chord=wings.chord, a_N=self.a_N,
-                                       v_inf=self.free_stream, rho=self.air_density)  # fmt: skip
-        r, c, w = plan.span_nodes(self.strips)
+                                       v_inf=self.free_stream, rho=self.air_density,
+                                       added_mass=_air(self, wings))  # fmt: skip
+        strips = self.strips if self.strips is not None else (8 if self.has_states else 64)
+        r, c, w = plan.span_nodes(strips)
         coeffs = COEFFICIENT_MODELS[self.coefficients]
         coeffs = coeffs(a_N=self.a_N) if self.coefficients == "normal-sine" else coeffs()
+        if self.has_states:
+            n = self.inflow_states if self.inflow_states is not None else DEFAULT_INFLOW_STATES
+            return PetersStripWingAero(r, c, w, coeffs, self.free_stream, self.air_density,
+                                       inflow_states=n, added_mass=_air(self, wings))  # fmt: skip
         return StripWingAero(r=jnp.asarray(r), c=jnp.asarray(c), w=jnp.asarray(w),
-                             coefficients=coeffs, v_inf=self.free_stream, rho=self.air_density)  # fmt: skip
+                             coefficients=coeffs, v_inf=self.free_stream, rho=self.air_density,
+                             added_mass=_air(self, wings))  # fmt: skip
 
 
 class PassiveRotationTable(Strict):
@@ -91,6 +146,7 @@ class PassiveRotationTable(Strict):
     cop_slope: FiniteFloat = 0.82 / np.pi
     cop_offset: FiniteFloat = 0.05
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
+    added_mass: bool = False
 
     def build(self, wings, key: str = "aerodynamics"):
         """The model of one wing (DesignError if the wings' rotation is correlated: this
@@ -107,7 +163,7 @@ class PassiveRotationTable(Strict):
         return LumpedPassiveAero(
             integrals, COEFFICIENT_MODELS[self.coefficients](),
             LinearCenterOfPressure(self.cop_slope, self.cop_offset), self.rotational_damping,
-            self.air_density,
+            self.air_density, _air(self, wings),
         )  # fmt: skip
 
 
@@ -117,6 +173,7 @@ class StrokePlaneTable(Strict):
     type: Literal["stroke-plane"]
     coefficients: FlowCoefficientSet = "whitney-wood2010"
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
+    added_mass: bool = False
 
     def build(self, wings, key: str = "aerodynamics"):
         """The model of one wing (DesignError if the wings rotate passively or are turned
@@ -135,4 +192,4 @@ class StrokePlaneTable(Strict):
             corr = rot.correlation()
         else:  # fixed: 90° everywhere
             corr = RotationCorrelation(1.0, float(np.pi / 2), float(np.pi / 2))
-        return CorrelatedStrokeAero(plane, corr)
+        return CorrelatedStrokeAero(plane, corr, _air(self, wings))

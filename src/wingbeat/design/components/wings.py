@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
+from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.correlated import RotationCorrelation
 from wingbeat.aero.passive import PassiveAeroIntegrals
 from wingbeat.concrete import concrete, is_traced, passing
@@ -194,6 +195,10 @@ class RectangularPlateGeometry(Strict):
         """Blade-element integrals of the outline (passive-rotation aerodynamics)."""
         return PassiveAeroIntegrals.from_planform(self.planform())
 
+    def added_mass(self, rho: float) -> AddedMass:
+        """The air the outline carries at density ``rho`` [kg/m³] (strip theory)."""
+        return AddedMass.from_planform(self.planform(), rho)
+
     def build(self, aero, key: str = "wings") -> Wing:
         """The numerical wing, with ``aero`` as its aerodynamic model."""
         plan = self.planform()
@@ -278,6 +283,14 @@ class InertiaTableGeometry(Strict):
         """Integrals from the moment coefficients at air density ``rho``."""
         return PassiveAeroIntegrals.from_moment_coefficients(self.q_span, self.q_hinge,
                                                              self.q_rotation, rho)  # fmt: skip
+
+    def added_mass(self, rho: float) -> AddedMass:
+        """The air carried at density ``rho`` [kg/m³] by the equivalent rectangle of
+        ``q_span`` and ``q_hinge`` (hinge on its leading edge, root on the stroke axis; the
+        table gives no outline), so ``I_a,yy = (π/2) q_hinge`` exactly."""
+        from wingbeat.aero.passive import equivalent_rectangle
+
+        return AddedMass.from_planform(equivalent_rectangle(self.q_span, self.q_hinge, rho), rho)
 
     def build(self, aero, rho: float, key: str = "wings") -> Wing:
         """The numerical wing, with ``aero`` as its aerodynamic model."""
