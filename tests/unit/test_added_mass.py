@@ -126,3 +126,57 @@ def test_bundled_cases_have_no_added_mass():
     for name, case in CASES.items():
         d = load_design(case.design_path)
         assert not getattr(d.design.aerodynamics, "added_mass", False), name
+
+
+@pytest.mark.parametrize("case", ["drag-parity", "hybrid-actuator"])
+def test_air_load_power_is_minus_the_air_energy_rate(case):
+    """The air's reported moment on each wing does work ``Σ M_air·ω_S = −dT_a/dt`` at any
+    state (Lagrange's equations with T_a; the correlated wings of hybrid-actuator have an
+    added inertia that depends on φ, which −dH/dt alone would get wrong)."""
+    import equinox as eqx
+
+    system = load_design(CASES[case].design_path, {"aerodynamics.added_mass": True}).system
+
+    @eqx.filter_jit
+    def check(q, qd, qdd):
+        _, m_S = system.added_mass_loads_S(q, qd, qdd)
+        a, ad = system.wing_rates(q, qd)
+        power = 0.0
+        for i in range(len(system.wings)):
+            w = angular_velocity_W(a[i, 0], a[i, 1], ad[i, 0], ad[i, 1])
+            power = power + m_S[i] @ (stroke_rotation(a[i, 0], a[i, 1]) @ w)
+
+        def t_air(z, zd):
+            b, bd = system.wing_rates(z, zd)
+            return sum(added_mass_of(system.wings[i].aero, b[i, 0], b[i, 1]).kinetic_energy(
+                angular_velocity_W(b[i, 0], b[i, 1], bd[i, 0], bd[i, 1])) for i in range(2))  # fmt: skip
+
+        return power, jax.jvp(t_air, (q, qd), (qd, qdd))[1]
+
+    n = len(system.coordinate_names)
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        q = jnp.asarray(rng.uniform(-1e-4, 1e-4, n)).at[1:].set(rng.uniform(-0.5, 0.5, n - 1))
+        qd = jnp.asarray(rng.uniform(-0.1, 0.1, n)).at[1:].set(rng.uniform(-300, 300, n - 1))
+        qdd = jnp.asarray(rng.normal(size=n) * 1e3)
+        power, dT = (float(v) for v in check(q, qd, qdd))
+        assert abs(dT) > 0
+        np.testing.assert_allclose(power, -dT, rtol=1e-10)
+
+
+def test_crank_drive_carries_the_air_in_its_stroke_inertia():
+    from wingbeat.design.vehicle import crank_drive
+
+    off = load_design(CASES["apparatus"].design_path)
+    on = load_design(CASES["apparatus"].design_path, {"aerodynamics.added_mass": True})
+    plate = on.design.wings.added_mass(on.design.aerodynamics.air_density)
+    gain = crank_drive(on.design).wing_inertia - crank_drive(off.design).wing_inertia
+    np.testing.assert_allclose(gain, float(plate.inertia_W[1, 1]), rtol=1e-12)
+    span, chord = on.design.wings.span, on.design.wings.chord  # ρπ c²/4 · R³/3
+    np.testing.assert_allclose(gain, np.pi * 1.225 * chord**2 / 4 * span**3 / 3, rtol=1e-12)
+
+
+def test_added_mass_refused_with_the_mfi_studies():
+    with pytest.raises(DesignError) as err:
+        load_design(CASES["mfi-thorax"].design_path, {"aerodynamics.added_mass": True})
+    assert err.value.key == "aerodynamics.added_mass" and "linear thorax" in str(err.value)

@@ -407,6 +407,14 @@ def _check_studies(
                               "remove the table or change the components")  # fmt: skip
     _check_control_studies(design)
     if mfi:
+        present = [n for n in st.MFI if getattr(st, n) is not None]
+        if present and getattr(d.aerodynamics, "added_mass", False):
+            raise DesignError(
+                "aerodynamics.added_mass", True,
+                f"the MFI studies ({', '.join(present)}) use the linear thorax of eqs. "
+                "(4)-(7), which has no added mass",
+                "false, or remove the [studies.*] tables",
+            )  # fmt: skip
         _check_mfi_studies(design)
     if d.variants and st.differential_lock is None and not tec:
         raise DesignError(

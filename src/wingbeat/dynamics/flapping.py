@@ -473,7 +473,8 @@ class FlappingSystem(eqx.Module):
         """The air's load on each wing, ``(force_S [N], moment_S [N m])`` each (n_wings, 3),
         in its stroke frame about the W origin: ``−d/dt(R_SW P_W)`` and ``−d/dt(R_SW H_W)``
         with the air's impulses of :mod:`wingbeat.aero.added_mass` (zeros without added
-        mass), at ``(q, q̇, q̈)``."""
+        mass), at ``(q, q̇, q̈)``; where the added inertia depends on the wing's angles, the
+        moment also has Lagrange's ``∂T_a/∂(φ, ψ)`` (so its power is ``−dT_a/dt``)."""
         n = len(self.wings)
 
         def impulses(z, zd):
@@ -490,7 +491,20 @@ class FlappingSystem(eqx.Module):
             return jnp.stack(out)
 
         rates = jax.jvp(impulses, (q, qd), (qd, qdd))[1]
-        return -rates[:, 0], -rates[:, 1]
+        # Lagrange's equations: an added inertia that depends on the wing's angles (the
+        # correlated wings' sin²α(φ)) also loads the wing by ∂T_a/∂(φ, ψ) at fixed ω, a
+        # moment about z_S (φ) and about the hinge R_SW x_W (ψ); zero for a constant I_a
+        a, ad = self.wing_rates(q, qd)
+        extra = []
+        for i in range(n):
+            if self._air(i, a[i, 0], a[i, 1]) is None:
+                extra.append(jnp.zeros(3))
+                continue
+            w = angular_velocity_W(a[i, 0], a[i, 1], ad[i, 0], ad[i, 1])
+            g = jax.grad(lambda b, i=i, w=w: 0.5 * w @ self._air(i, b[0], b[1]).inertia_W @ w)(a[i])
+            hinge_S = stroke_rotation(a[i, 0], a[i, 1])[:, 0]
+            extra.append(g[0] * jnp.array([0.0, 0.0, 1.0]) + g[1] * hinge_S)
+        return -rates[:, 0], -rates[:, 1] + jnp.stack(extra)
 
     def _angles_flat(self, q):
         a = self.kinematics.wing_angles(q).reshape(-1)

@@ -182,6 +182,9 @@ def linear_thorax(system, wing: int = 0) -> LinearThorax:
     k_a = [float(a.stiffness) for a in acts]
     if k_a[0] != k_a[1]:
         raise ParameterError("actuators", k_a, "the linear thorax needs equal actuators")
+    if system.has_added_mass:
+        raise ParameterError("aerodynamics.added_mass", True,
+                             "the linear thorax of eqs. (4)-(7) has no added mass", "false")  # fmt: skip
     inertia = np.asarray(system.wings[wing].inertia_W, dtype=float)
     if inertia[0, 1] != 0.0:
         raise ParameterError("inertia_W", inertia.tolist(),
