@@ -49,6 +49,11 @@ def test_rectangle_closed_forms():
     assert eig[0] == 0 and eig[1] > 0
     with pytest.raises(ParameterError, match="air_density"):
         AddedMass.from_planform(plan, -1.0)
+    # the build differentiates (design sensitivities): linear in ρ, so dI/dρ = I/ρ
+    dI = jax.jvp(lambda rho: AddedMass.from_planform(plan, rho, n=8).inertia_W, (RHO_AIR,), (1.0,))[
+        1
+    ]
+    np.testing.assert_allclose(np.asarray(dI), I / RHO_AIR, rtol=1e-13, atol=0)
 
 
 @pytest.mark.parametrize("a", [-1.0, -0.5, 0.0, 0.3])

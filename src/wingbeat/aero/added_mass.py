@@ -40,6 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat.concrete import real_scalar
 from wingbeat.errors import ParameterError
 from wingbeat.geometry.planform import Planform
 
@@ -66,20 +67,25 @@ class AddedMass(eqx.Module):
         """From span strips: radii ``r`` [m], chords ``c`` [m], leading edges ``le`` [m]
         (y_W of the leading edge, ≤ 0 when the hinge is behind it), quadrature weights ``w``
         [m] and air density ``rho`` [kg/m³] (> 0)."""
-        if not (np.isfinite(float(rho)) and float(rho) > 0):
+        value = real_scalar(rho)
+        if value is None or not (np.isfinite(value) and value > 0):
             raise ParameterError("air_density", rho, "must be a finite density > 0 [kg/m³]")
-        r, c, le, w = (np.asarray(v, dtype=float) for v in (r, c, le, w))
+        # jax.numpy throughout, so the build can be differentiated (sensitivities to ρ and
+        # the strips)
+        r, c, le, w = (jnp.asarray(v, dtype=float) for v in (r, c, le, w))
         b2 = (c / 2) ** 2
         ym = le + c / 2
-        k = np.pi * float(rho)
-        ixx = k * np.sum(w * (b2 * ym**2 + b2**2 / 8))
-        ixy = -k * np.sum(w * b2 * ym * r)
-        iyy = k * np.sum(w * b2 * r**2)
-        inertia = np.array([[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, 0.0]])
-        impulse = np.zeros((3, 3))
-        impulse[2, 0] = k * np.sum(w * b2 * ym)
-        impulse[2, 1] = -k * np.sum(w * b2 * r)
-        return cls(jnp.asarray(inertia), jnp.asarray(impulse))
+        k = jnp.pi * rho
+        ixx = k * jnp.sum(w * (b2 * ym**2 + b2**2 / 8))
+        ixy = -k * jnp.sum(w * b2 * ym * r)
+        iyy = k * jnp.sum(w * b2 * r**2)
+        zero = 0.0 * ixx
+        inertia = jnp.stack([jnp.stack([ixx, ixy, zero]), jnp.stack([ixy, iyy, zero]),
+                             jnp.stack([zero, zero, zero])])  # fmt: skip
+        impulse = jnp.zeros((3, 3))
+        impulse = impulse.at[2, 0].set(k * jnp.sum(w * b2 * ym))
+        impulse = impulse.at[2, 1].set(-k * jnp.sum(w * b2 * r))
+        return cls(inertia, impulse)
 
     @classmethod
     def from_planform(cls, planform: Planform, rho, n: int = 64) -> AddedMass:
