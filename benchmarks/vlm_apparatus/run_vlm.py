@@ -313,6 +313,19 @@ def quasi_steady_peak_moment(v_inf, n_gauss=200):
     }
 
 
+# what a run reports about its last period, besides its settings and its peak
+_PEAK_KEYS = (
+    "peak_prev_period_N_m",
+    "peak_time_in_period_s",
+    "peak_phi_deg",
+    "mean_flap_axis_moment_last_period_N_m",
+    "corr_moment_vs_phidot_last_period",
+    "peak_normal_force_last_period_N",
+    "runtime_solve_s",
+    "runtime_total_s",
+)
+
+
 def _row(r):
     keys = (
         "free_stream_m_s",
@@ -324,14 +337,7 @@ def _row(r):
         "wake_panel_length_over_bound_panel_chord",
         "prescribed_wake",
         "peak_flap_axis_moment_N_m",
-        "peak_prev_period_N_m",
-        "peak_time_in_period_s",
-        "peak_phi_deg",
-        "mean_flap_axis_moment_last_period_N_m",
-        "corr_moment_vs_phidot_last_period",
-        "peak_normal_force_last_period_N",
-        "runtime_solve_s",
-        "runtime_total_s",
+        *_PEAK_KEYS,
     )
     return {k: r[k] for k in keys}
 
@@ -418,19 +424,7 @@ def main(argv=None):
                 "uvlm_over_quasi_steady": r["peak_flap_axis_moment_N_m"]
                 / qs["qs_peak_flap_axis_moment_N_m"],
                 "tip_alpha_eff_deg_at_peak_phidot": qs["tip_alpha_eff_deg"],
-                **{
-                    k: r[k]
-                    for k in (
-                        "peak_prev_period_N_m",
-                        "peak_time_in_period_s",
-                        "peak_phi_deg",
-                        "mean_flap_axis_moment_last_period_N_m",
-                        "corr_moment_vs_phidot_last_period",
-                        "peak_normal_force_last_period_N",
-                        "runtime_solve_s",
-                        "runtime_total_s",
-                    )
-                },
+                **{k: r[k] for k in _PEAK_KEYS},
                 "time_s": r["time_s"],
                 "phi_deg": r["phi_deg"],
                 "moment_N_m": r["moment_N_m"],
