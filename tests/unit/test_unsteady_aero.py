@@ -173,3 +173,134 @@ def test_prescribed_stroke_torque():
     ds = unsteady.to_xarray()
     np.testing.assert_array_equal(ds["torque"].values, unsteady.torque)
     assert ds.attrs["status"] == "success" and ds["time"].attrs["units"] == "s"
+
+
+# -- Peters inflow on the passive-rotation blade element (section 38) ---------------------
+def _passive_peters(**kw):
+    from wingbeat.aero.coefficients import COEFFICIENT_MODELS
+    from wingbeat.aero.unsteady import PetersPassiveAero
+    from wingbeat.geometry.planform import Rectangular
+
+    plan = Rectangular(span=0.07, chord=0.032, leading_edge_offset=-0.004)
+    co = kw.pop("coefficients", COEFFICIENT_MODELS["dickinson1999"]())
+    return plan, PetersPassiveAero.from_planform(plan, 8, coefficients=co, **kw)
+
+
+@pytest.mark.parametrize("omega", [(10.0, 150.0, -200.0), (-30.0, -50.0, 20.0),
+                                   (400.0, 1e-3, -2.0), (0.0, 80.0, 0.0)])  # fmt: skip
+def test_passive_peters_steady_limit_is_the_quasi_steady_model(omega):
+    """At μ = −c u_z (λ = 0) the loads are the lumped quasi-steady model's and the states
+    are at rest; away from it they differ (the inflow does something)."""
+    from wingbeat.aero.passive import LumpedPassiveAero, PassiveAeroIntegrals
+
+    plan, pp = _passive_peters()
+    lumped = LumpedPassiveAero(PassiveAeroIntegrals.from_planform(plan), pp.coefficients)
+    om = jnp.asarray(omega)
+    z = pp.quasi_steady_state(om)
+    f, m = pp.loads_from_omega(om, z)
+    f0, m0 = lumped.loads_from_omega(om)
+    scale = float(jnp.max(jnp.abs(jnp.concatenate([f0, m0 / 0.07]))))
+    np.testing.assert_allclose(np.asarray(f), np.asarray(f0), rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(np.asarray(m), np.asarray(m0), rtol=0, atol=1e-12 * scale * 0.07)
+    np.testing.assert_allclose(np.asarray(pp.state_rate_from_omega(om, z)), 0.0, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(pp.induced_velocity(om, z)), 0.0, atol=1e-12)
+    if abs(omega[1]) > 1.0:  # a normal velocity: at z = 0 about half of it is induced at
+        # once, 1 − φ_N(0) of it (Wagner's φ(0) = ½; the N-state model's is 0.5001)
+        from wingbeat.aero.peters import wagner_finite_state
+
+        lam0 = np.asarray(pp.induced_velocity(om, jnp.zeros_like(z)))
+        share = 1.0 - float(wagner_finite_state(0.0))
+        assert share == pytest.approx(0.5, abs=2e-4)
+        np.testing.assert_allclose(lam0, share * np.asarray(-pp.r * om[1]), rtol=1e-10)
+
+
+def test_passive_peters_step_in_angle_of_attack_follows_the_finite_state_wagner_function():
+    """A wing translating at constant ω_z meets a small step in ω_y (α ≈ 1e-4): each strip's
+    normal force rises as Wagner's φ_N(s) with s = U t / b its own distance travelled in
+    semichords (``peters.wagner_finite_state``, a matrix exponential — an independent route
+    to the model's integrated states). Linear thin-airfoil coefficients, no damping."""
+    from wingbeat.aero.peters import wagner_finite_state
+
+    plan, pp = _passive_peters(coefficients=NormalForceSine(2 * np.pi), rotational_damping=0.0)
+    wz, alpha = 150.0, 1e-4
+    om = jnp.asarray([0.0, -wz * np.tan(alpha), wz])  # u_z = r ω_z tan α > 0
+    b = 0.5 * np.asarray(pp.c)
+    U = np.asarray(pp.r) * wz / np.cos(alpha)
+    ts = jnp.linspace(0.0, 40 * b[0] / U[0], 81)
+
+    def rate(t, z, args):
+        return pp.state_rate_from_omega(om, z)
+
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(rate), diffrax.Dopri8(), ts[0], ts[-1], 1e-7, jnp.zeros(pp.n_states),
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.PIDController(rtol=1e-11, atol=1e-14), max_steps=100_000,
+    )  # fmt: skip
+    fz = np.asarray(jax.vmap(lambda z: pp.loads_from_omega(om, z)[0][2])(sol.ys))
+    # the expected history: each strip's steady force times φ_N of its own distance
+    n = len(U)
+    steady = np.array([float(pp.loads_from_omega(om, pp.quasi_steady_state(om))[0][2])])
+    per_strip = []
+    for i in range(n):
+        one = eqx.tree_at(lambda m: m.w, pp, pp.w * (jnp.arange(n) == i))
+        per_strip.append(float(one.loads_from_omega(om, one.quasi_steady_state(om))[0][2]))
+    per_strip = np.asarray(per_strip)
+    assert per_strip.sum() == pytest.approx(steady[0], rel=1e-12)
+    expected = (per_strip[None, :] * wagner_finite_state(np.asarray(ts)[:, None] * U / b)).sum(1)
+    np.testing.assert_allclose(fz, expected, rtol=0, atol=2e-7 * abs(steady[0]))
+    assert fz[0] == pytest.approx(0.5 * steady[0], rel=3e-4)  # half the lift at once
+    assert 0.85 < fz[-1] / steady[0] < 1.0  # and most of it after 40 semichords
+
+
+def test_passive_peters_design_keys():
+    """``inflow = "peters"`` builds the states into the prescribed-stroke system; its keys
+    are checked, and the study refuses what it cannot run on."""
+    path = CASES["tec-free-play"].design_path
+    d = load_design(path, {"aerodynamics.inflow": "peters", "aerodynamics.strips": 4,
+                           "aerodynamics.inflow_states": 3, "studies": {}})  # fmt: skip
+    assert d.system.n_aero_states == 2 * 4 * 3
+    assert d.system.state_names[-1] == "aero_1_11" and len(d.system.initial_state()) == 8 + 24
+    with pytest.raises(DesignError) as err:  # a key of the peters inflow only
+        load_design(path, {"aerodynamics.strips": 4})
+    assert err.value.key.startswith("aerodynamics") and "strips" in str(err.value)
+    with pytest.raises(DesignError) as err:
+        load_design(path, {"aerodynamics.inflow": "peters", "aerodynamics.inflow_states": 16})
+    assert err.value.key == "aerodynamics.inflow_states" and "unstable" in str(err.value)
+    with pytest.raises(DesignError) as err:  # the study needs quasi-steady aerodynamics
+        load_design(path, {"aerodynamics.inflow": "peters"})
+    assert err.value.key == "studies.unsteady_inflow"
+    with pytest.raises(DesignError) as err:  # and a TEC vehicle
+        load_design(CASES["drag-parity"].design_path, {"studies.unsteady_inflow": {}})
+    assert err.value.key == "studies.unsteady_inflow"
+
+
+def test_passive_peters_flapping_system_runs_through_the_sweep_engine(tmp_path):
+    """A FlappingSystem (the hybrid-actuator's drive, its wings rotating passively) with
+    Peters' inflow on 2 strips × 2 states per wing: the batched sweep solves it like any
+    design, each point equals the single (unbatched) steady state of that design, and the
+    mirror-symmetric vehicle gives equal wings."""
+    import tomllib
+
+    from wingbeat.design.load import validate
+    from wingbeat.studies import steady
+    from wingbeat.studies.flapping_cycle import flapping_cycle
+    from wingbeat.studies.sweep import SweepSpec, parse_grid, run_sweep
+
+    d = tomllib.loads(CASES["hybrid-actuator"].design_path.read_text())
+    d.pop("studies", None)
+    d["wings"]["rotation"] = {"type": "passive", "hinge_stiffness": "0.5 uN*m/rad"}
+    d["aerodynamics"] = {"type": "passive-rotation", "inflow": "peters", "strips": 2,
+                         "inflow_states": 2}  # fmt: skip
+    spec = SweepSpec(axes=(parse_grid("drive.frequency=28Hz:32Hz:2"),), chunk=2)
+    ds = run_sweep(d, spec, tmp_path / "peters.nc")
+    assert ds["success"].values.all() and ds.attrs["failed_points"] == 0
+    np.testing.assert_allclose(ds["mean_lift_left"], ds["mean_lift_right"], rtol=1e-9)
+    assert (ds["max_floquet_multiplier"] < 1).all()
+    d["drive"]["frequency"] = "32 Hz"
+    one = validate(d, "peters point")
+    assert one.system.n_aero_states == 2 * 2 * 2
+    sol = steady.solve(one.system, one.design.solver)
+    cyc = flapping_cycle(one.system, sol)
+    point = ds.sel({"drive.frequency": 32.0})
+    assert float(point["stroke_pp_left"]) == pytest.approx(cyc.stroke_pp[0], rel=1e-6)
+    assert float(point["mean_lift_left"]) == pytest.approx(cyc.mean_lift[0], rel=1e-5)

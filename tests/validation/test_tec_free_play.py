@@ -110,7 +110,9 @@ def test_comparison_table_reports_every_thesis_number(run):
     }
     text = " ".join(rows)
     for needle in ("Table 2.1", "initial design", "optimised design", "thrust at 24 Hz",
-                   "thrust at 11.4 Hz", "roll moment", "yaw moment", "pitch moment"):  # fmt: skip
+                   "thrust at 11.4 Hz", "roll moment", "yaw moment", "pitch moment",
+                   "rigid wing + Peters inflow", "flexible wing + quasi-steady",
+                   "flexible wing + Peters inflow"):  # fmt: skip
         assert needle in text, needle
     for k in ("r1", "r2", "h1", "h2", "h3"):
         row = next(r for q, r in rows.items() if q.startswith("TEC") and f" {k} " in q)
@@ -128,6 +130,8 @@ def test_written_files_reload_with_units(run):
     for fig in ("tec_contour", "free_play_map", "thrust_history", "twist_free_play",
                 "force_spectrum", "control_moments"):  # fmt: skip
         assert f"{fig}.png" in names and (out / f"{fig}.png").stat().st_size > 10_000
+    un = xr.load_dataset(out / "unsteady_cycle_design.nc", engine="h5netcdf")
+    assert "Peters" in un.attrs["model"] and un.attrs["strips"] == 8 and un.attrs["thrust_N"] > 0
     ds = xr.load_dataset(out / "cycle_design.nc", engine="h5netcdf")
     assert ds["force_B"].attrs["units"] == "N" and ds["psi"].attrs["units"] == "rad"
     assert ds.attrs["thrust_N"] > 0 and ds.sizes["wing"] == 2
@@ -138,3 +142,61 @@ def test_written_files_reload_with_units(run):
     assert cm["moment_cm_B"].attrs["units"] == "N m"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["case"] == "tec-free-play"
+
+
+def test_peters_inflow_brings_the_rigid_wing_to_the_thesis_model(run):
+    """[studies.unsteady_inflow]: the same rigid wing with Peters' inflow on its strips.
+    The thesis's model (flexible wing + Peters) gives 6.0 gf at 24 Hz and 17.54 gf for the
+    test wing; with the inflow the rigid wing comes within 25 % of both (measured 6.55 and
+    16.26 gf, 2026-12-24), where quasi-steady loads over-predict 2.3-3 fold."""
+    s, _ = run
+    un = s["unsteady_inflow"]
+    assert "Peters" in un["model"]
+    for name, paper in (("design", PAPER["thrust_gf_24hz_thesis"]),
+                        ("test_wing", PAPER["thrust_gf_11p4hz_computed"])):  # fmt: skip
+        t, qs = un["trials"][name], s["trials"][name]
+        assert t["converged"], t["message"]
+        assert t["max_floquet_multiplier"] < 1.0
+        assert abs(t["thrust_gf"] - paper) <= 0.25 * paper, (name, t["thrust_gf"])
+        assert qs["thrust_gf"] > 2.0 * t["thrust_gf"]  # the quasi-steady over-prediction
+        # the inflow lowers the pitching moment, so the same root spring lets the wing
+        # pitch less: it meets the air steeper than the calibrated 45 deg
+        assert t["mid_stroke_angle_of_attack_deg_left"] > TARGET_AOA_DEG + 5
+        assert t["mid_stroke_angle_of_attack_deg_left"] == pytest.approx(
+            t["mid_stroke_angle_of_attack_deg_right"], abs=1e-6
+        )
+
+
+def test_peters_cycle_is_periodic_under_an_independent_integrator(run):
+    """The Peters steady cycle of the design (its 128 inflow states included): scipy's DOP853
+    from the cycle's start returns there after one period, and the cycle reproduces the
+    run's thrust. Rebuilt from the bundled file, so its solve is the run's compiled one."""
+    import equinox as eqx
+    import jax.numpy as jnp
+    import scipy.integrate
+
+    from wingbeat.cases import CASES
+    from wingbeat.design.load import load_design
+    from wingbeat.design.vehicle import resolve, unsteady_inflow_design
+    from wingbeat.reports.tec_vehicle import GF
+    from wingbeat.studies.tec_vehicle import design_shoulders, steady_cycle
+
+    s, _ = run
+    d = load_design(CASES["tec-free-play"].design_path)
+    ru = resolve(unsteady_inflow_design(d.design), d.source)
+    system = ru.system
+    assert system.n_aero_states == 2 * 8 * 8
+    c = steady_cycle(system, ru.design.solver, design_shoulders(d.design))
+    assert c.success and c.thrust * GF == pytest.approx(
+        s["unsteady_inflow"]["trials"]["design"]["thrust_gf"], abs=2e-3
+    )
+    f = eqx.filter_jit(lambda t, y: system.vector_field(t, y))
+    y0 = np.asarray(c.solution.state[0])
+    end = scipy.integrate.solve_ivp(
+        lambda t, y: np.asarray(f(jnp.asarray(t), jnp.asarray(y))), (0.0, c.solution.period),
+        y0, method="DOP853", rtol=1e-10, atol=1e-12,
+    ).y[:, -1]  # fmt: skip
+    scale = np.maximum(np.abs(np.asarray(c.solution.state)).max(axis=0), 1e-9)
+    assert np.max(np.abs(end - y0) / scale) < 1e-5
+    z = np.asarray(c.solution.state)[:, -system.n_aero_states :]
+    assert np.abs(z).max() > 0.1  # the inflow is excited [m/s]

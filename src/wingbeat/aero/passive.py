@@ -50,7 +50,9 @@ __all__ = [
     "LumpedPassiveAero",
     "PassiveAeroIntegrals",
     "StripPassiveAero",
+    "chord_nodes",
     "equivalent_rectangle",
+    "rotational_damping_strips",
 ]
 
 
@@ -233,6 +235,34 @@ class LumpedPassiveAero(eqx.Module):
         return jnp.stack([zero, f_y, f_z], -1), jnp.stack([m_x, m_y, m_z], -1)
 
 
+def chord_nodes(le, c, n_chord: int):
+    """Gauss nodes ``y`` [m] and weights [m] over each strip's chord from ``le`` to
+    ``le + c`` (arrays (n,)), ``n_chord`` per piece, the chord split at the hinge line
+    y = 0 so ``|y|`` is smooth on each piece; each (n, 2 n_chord)."""
+    le, c = np.asarray(le, dtype=float), np.asarray(c, dtype=float)
+    te = le + c
+    x, wx = np.polynomial.legendre.leggauss(n_chord)
+    mid = np.clip(0.0, le, te)
+    ys, ws = [], []
+    for a, b in ((le, mid), (mid, te)):
+        half = (b - a) / 2
+        ys.append((a + b)[:, None] / 2 + half[:, None] * x[None, :])
+        ws.append(half[:, None] * wx[None, :])
+    return np.concatenate(ys, axis=1), np.concatenate(ws, axis=1)
+
+
+def rotational_damping_strips(model, omega_x):
+    """Each strip's rotational-damping normal force [N] and moment about the hinge
+    [N m], (n,) each, at pitch rate ``omega_x`` [rad/s]: ``−½ρ C_rd (ω_x y)|ω_x y|`` per
+    unit area over the chord (``model``: ``y_nodes``, ``y_weights``, ``w``, ``rho``,
+    ``rotational_damping``)."""
+    vn = omega_x * model.y_nodes
+    p = -0.5 * model.rho * model.rotational_damping * vn * jnp.abs(vn)
+    dfz = jnp.sum(p * model.y_weights, axis=1) * model.w
+    mx = jnp.sum(p * model.y_nodes * model.y_weights, axis=1) * model.w
+    return dfz, mx
+
+
 class StripPassiveAero(eqx.Module):
     """The same model as :class:`LumpedPassiveAero`, summed over blade elements.
 
@@ -275,19 +305,8 @@ class StripPassiveAero(eqx.Module):
         _check_coefficients(rotational_damping, rho)
         r, c, w = planform.span_nodes(n_span)
         le = np.asarray(planform.leading_edge(r), dtype=float)
-        te = le + c
-        x, wx = np.polynomial.legendre.leggauss(n_chord)
-        # split each chord at y = 0 (the hinge line) so |y| is smooth on each piece
-        mid = np.clip(0.0, le, te)
-        pieces = [(le, mid), (mid, te)]
-        ys, ws = [], []
-        for a, b in pieces:
-            half = (b - a) / 2
-            ys.append((a + b)[:, None] / 2 + half[:, None] * x[None, :])
-            ws.append(half[:, None] * wx[None, :])
         self.r, self.c, self.le, self.w = (jnp.asarray(v) for v in (r, c, le, w))
-        self.y_nodes = jnp.asarray(np.concatenate(ys, axis=1))
-        self.y_weights = jnp.asarray(np.concatenate(ws, axis=1))
+        self.y_nodes, self.y_weights = (jnp.asarray(v) for v in chord_nodes(le, c, n_chord))
         self.coefficients = coefficients if coefficients is not None else whitney_wood2010()
         self.center_of_pressure = center_of_pressure or LinearCenterOfPressure()
         self.rotational_damping = float(rotational_damping)
@@ -310,11 +329,7 @@ class StripPassiveAero(eqx.Module):
         dfz = -jnp.sign(u_z) * q * self.coefficients.normal(alpha)
         dfy = jnp.sign(u_y) * q * self.coefficients.tangential(alpha)
         y_cp = le + self.center_of_pressure(alpha) * c
-        # rotational damping over the chord
-        vn = wx * self.y_nodes
-        p = -0.5 * self.rho * self.rotational_damping * vn * jnp.abs(vn)
-        dfz_rd = jnp.sum(p * self.y_weights, axis=1) * w
-        mx_rd = jnp.sum(p * self.y_nodes * self.y_weights, axis=1) * w
+        dfz_rd, mx_rd = rotational_damping_strips(self, wx)
         f_y = jnp.sum(dfy)
         f_z = jnp.sum(dfz) + jnp.sum(dfz_rd)
         m_x = jnp.sum(y_cp * dfz) + jnp.sum(mx_rd)

@@ -1,5 +1,6 @@
-"""Strip-wise unsteady stroke-axis aerodynamics: Peters' finite-state inflow on every strip
-of a wing flapping in a free stream (docs/models.md, section 37).
+"""Strip-wise unsteady aerodynamics: Peters' finite-state inflow on every strip, for a wing
+flapping in a free stream (:class:`PetersStripWingAero`, docs/models.md section 37) and for
+a passively rotating wing in hover (:class:`PetersPassiveAero`, section 38).
 
 The wing is held at 90° (``rotation = fixed``) and flaps about its stroke axis in an
 in-plane free stream ``V∞`` perpendicular to the span, as in Rayman, Jawad & Vejdani's
@@ -28,9 +29,25 @@ angles use the same coefficient set as the quasi-steady model (the thesis's "qua
 coefficients with the Peters inflow correction"). The non-circulatory load is the added
 mass of section 36 (``added_mass``).
 
-Not for hover: at U = 0 the states freeze and λ₀ = w/2 at once (Theodorsen's k → ∞ limit),
+:class:`PetersStripWingAero` is not for hover: at U = 0 the states freeze and λ₀ = w/2 at once (Theodorsen's k → ∞ limit),
 which thin-airfoil theory does not describe for a plate at 90°; the design table refuses a
 zero free stream.
+
+:class:`PetersPassiveAero` is the blade element of :class:`~wingbeat.aero.passive.StripPassiveAero`
+(Whitney & Wood's passive-rotation model) with the same states on each strip, so it works
+in hover: the strip's stream is its own translation. At radius r the hinge line moves at
+``(u_y, u_z) = (r ω_z, −r ω_y)`` in wing axes (chordwise, normal); the inflow is forced by
+the normal velocity and convects at the strip's speed,
+
+```
+μ̇ = −(U/b) λ,   λ = A⁻¹(μ + c u_z),   U = √(u_y² + u_z²) = rΩ,
+```
+
+and the strip's loads are the quasi-steady ones at the effective normal velocity
+``u_z,e = u_z − λ₀``: ``α_e = atan2(|u_z,e|, |u_y|)``, dynamic pressure ``½ρ(u_y² + u_z,e²)``,
+centre of pressure at ``α_e``. The rotational damping (the plate's own pitching) is the
+quasi-steady one and does not force the inflow. With ``μ = −c u_z`` (λ = 0, the steady
+limit) the loads are exactly those of the quasi-steady model (tests/unit/test_unsteady_aero.py).
 """
 
 from __future__ import annotations
@@ -43,14 +60,40 @@ import numpy as np
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel
+from wingbeat.aero.passive import (
+    LinearCenterOfPressure,
+    _check_coefficients,
+    chord_nodes,
+    rotational_damping_strips,
+)
 from wingbeat.aero.peters import DEFAULT_INFLOW_STATES, check_inflow_states, peters_coefficients
 from wingbeat.aero.quasi_steady import RHO_AIR, stroke_torque_loads
 from wingbeat.errors import ParameterError
 
-__all__ = ["PetersStripWingAero"]
+__all__ = ["PetersPassiveAero", "PetersStripWingAero"]
 
 
-class PetersStripWingAero(eqx.Module):
+def _inflow_matrices(n_states: int):
+    """Peters' ``b``, ``c`` (N,) and ``A⁻¹`` (N, N) as JAX arrays (dimensionless)."""
+    co = peters_coefficients(n_states)
+    return jnp.asarray(co.b), jnp.asarray(co.c), jnp.asarray(np.linalg.inv(co.A))
+
+
+class _StripInflow(eqx.Module):
+    """What both strip models with Peters states share (fields ``r``, ``inflow_states``,
+    ``added_mass`` are the subclasses')."""
+
+    @property
+    def n_states(self) -> int:
+        """Number of internal states: strips × inflow states per strip."""
+        return int(self.r.shape[0]) * self.inflow_states
+
+    def added_mass_at(self, phi, psi):
+        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
+        return self.added_mass
+
+
+class PetersStripWingAero(_StripInflow):
     """Stroke-axis aerodynamics of a 90° wing in a free stream, Peters inflow on each strip.
 
     Internal state ``z`` (``n_states = n_strips × N``): the strips' ``μ`` [m/s], strip-major.
@@ -89,23 +132,12 @@ class PetersStripWingAero(eqx.Module):
         if isinstance(v_inf, (int, float)) and not (np.isfinite(v_inf) and v_inf > 0):
             raise ParameterError("v_inf", v_inf, "Peters' inflow needs a chordwise stream",
                                  "a free stream > 0 m/s")  # fmt: skip
-        co = peters_coefficients(N)
         self.r, self.c, self.w = (jnp.asarray(v, dtype=float) for v in (r, c, w))
         self.coefficients = coefficients
         self.v_inf, self.rho = v_inf, rho
-        self.b_vec, self.c_vec = jnp.asarray(co.b), jnp.asarray(co.c)
-        self.A_inv = jnp.asarray(np.linalg.inv(co.A))
+        self.b_vec, self.c_vec, self.A_inv = _inflow_matrices(N)
         self.inflow_states = N
         self.added_mass = added_mass
-
-    @property
-    def n_states(self) -> int:
-        """Number of internal states: strips × inflow states per strip."""
-        return int(self.r.shape[0]) * self.inflow_states
-
-    def added_mass_at(self, phi, psi):
-        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
-        return self.added_mass
 
     def _inflow(self, phi_dot, z):
         """``(w, λ)``: strip normal velocities (n,) [m/s] and inflow states (n, N) [m/s]."""
@@ -141,3 +173,134 @@ class PetersStripWingAero(eqx.Module):
     def state_rate(self, motion, z):
         """``ż`` [m/s²] at the wing's motion and state."""
         return self.state_derivative(motion.phi_dot, z)
+
+
+class PetersPassiveAero(_StripInflow):
+    """Passive-rotation blade element with Peters' inflow on every strip (module docstring).
+
+    Internal state ``z`` (``n_states = n_strips × N``): the strips' ``μ`` [m/s], strip-major;
+    ``z = 0`` is a wing at rest. Same loads interface as
+    :class:`~wingbeat.aero.passive.StripPassiveAero` plus the states
+    (:mod:`wingbeat.aero.motion`).
+
+    Parameters
+    ----------
+    r, c, le, w : array_like, shape (n,)
+        Strip radii [m], chords [m], leading-edge offsets from the hinge line (y_W of the
+        leading edge, ≤ 0 ahead of it) [m] and span quadrature weights [m].
+    coefficients : CoefficientModel
+        C_N(α), C_T(α).
+    center_of_pressure : LinearCenterOfPressure
+        d̂_cp(α).
+    rotational_damping : float
+        C_rd [-] of the plate's pitching (quasi-steady).
+    rho : float
+        Air density [kg/m³].
+    inflow_states : int
+        N per strip (1 … 15; default :data:`~wingbeat.aero.peters.DEFAULT_INFLOW_STATES`).
+    n_chord : int
+        Gauss nodes per chordwise piece of the rotational damping (split at the hinge).
+    added_mass : AddedMass or None
+        The air the wing carries (section 36), or None.
+    """
+
+    r: jax.Array
+    c: jax.Array
+    le: jax.Array
+    w: jax.Array
+    y_nodes: jax.Array
+    y_weights: jax.Array
+    coefficients: CoefficientModel
+    center_of_pressure: LinearCenterOfPressure
+    rotational_damping: float
+    rho: float
+    b_vec: jax.Array
+    c_vec: jax.Array
+    A_inv: jax.Array
+    inflow_states: int = eqx.field(static=True)
+    added_mass: AddedMass | None = None
+
+    def __init__(self, r, c, le, w, coefficients, center_of_pressure=None,
+                 rotational_damping=5.0, rho=RHO_AIR,
+                 inflow_states: int = DEFAULT_INFLOW_STATES, n_chord: int = 24,
+                 added_mass=None):  # fmt: skip
+        _check_coefficients(rotational_damping, rho)
+        N = check_inflow_states(inflow_states, key="inflow_states")
+        r, c, le, w = (np.asarray(v, dtype=float).reshape(-1) for v in (r, c, le, w))
+        if not (r.shape == c.shape == le.shape == w.shape and r.size > 0):
+            raise ParameterError("r, c, le, w", (r.shape, c.shape, le.shape, w.shape),
+                                 "strip arrays of one length ≥ 1")  # fmt: skip
+        if not (np.all(np.isfinite(c)) and np.all(c > 0)):
+            raise ParameterError("c", c.tolist(), "chords must be finite and > 0 m")
+        self.r, self.c, self.le, self.w = (jnp.asarray(v) for v in (r, c, le, w))
+        self.y_nodes, self.y_weights = (jnp.asarray(v) for v in chord_nodes(le, c, n_chord))
+        self.coefficients = coefficients
+        self.center_of_pressure = center_of_pressure or LinearCenterOfPressure()
+        self.rotational_damping, self.rho = rotational_damping, rho
+        self.b_vec, self.c_vec, self.A_inv = _inflow_matrices(N)
+        self.inflow_states = N
+        self.added_mass = added_mass
+
+    @classmethod
+    def from_planform(cls, planform, strips: int = 8, **kwargs) -> PetersPassiveAero:
+        """The model on ``strips`` Gauss strips per smooth span piece of ``planform``
+        (:class:`~wingbeat.geometry.planform.Planform`); other arguments as the class."""
+        r, c, w = planform.span_nodes(strips)
+        le = np.asarray(planform.leading_edge(r), dtype=float)
+        return cls(r, c, le, w, **kwargs)
+
+    def _strips(self, omega_W, z):
+        """Chordwise and normal hinge-line velocities ``u_y``, ``u_z`` (n,) [m/s] and the
+        inflow states λ (n, N) [m/s]."""
+        u_y, u_z = self.r * omega_W[2], -self.r * omega_W[1]
+        mu = z.reshape(self.r.shape[0], self.inflow_states)
+        lam = (mu + u_z[:, None] * self.c_vec) @ self.A_inv.T
+        return u_y, u_z, lam
+
+    def quasi_steady_state(self, omega_W):
+        """The state ``μ = −c u_z`` at which λ = 0 (the steady limit) [m/s], flat."""
+        u_z = -self.r * omega_W[1]
+        return (-u_z[:, None] * self.c_vec).reshape(-1)
+
+    def induced_velocity(self, omega_W, z):
+        """Each strip's induced normal velocity ``λ₀ = ½ bᵀλ`` [m/s], (n,)."""
+        _, _, lam = self._strips(omega_W, z)
+        return 0.5 * lam @ self.b_vec
+
+    def loads_from_omega(self, omega_W, z):
+        """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each (3,), at
+        angular velocity ``omega_W`` [rad/s] and state ``z`` [m/s]."""
+        u_y, u_z, lam = self._strips(omega_W, z)
+        u_ze = u_z - 0.5 * lam @ self.b_vec
+        u2 = u_y**2 + u_ze**2
+        safe = u2 > 1e-60
+        alpha = jnp.where(safe, jnp.arctan2(jnp.where(safe, jnp.abs(u_ze), 1.0),
+                                            jnp.where(safe, jnp.abs(u_y), 0.0)), 0.0)  # fmt: skip
+        q = 0.5 * self.rho * u2 * self.c * self.w
+        dfz = -jnp.sign(u_ze) * q * self.coefficients.normal(alpha)
+        dfy = jnp.sign(u_y) * q * self.coefficients.tangential(alpha)
+        y_cp = self.le + self.center_of_pressure(alpha) * self.c
+        dfz_rd, mx_rd = rotational_damping_strips(self, omega_W[0])
+        f_y = jnp.sum(dfy)
+        f_z = jnp.sum(dfz) + jnp.sum(dfz_rd)
+        m_x = jnp.sum(y_cp * dfz) + jnp.sum(mx_rd)
+        m_y = -jnp.sum(self.r * (dfz + dfz_rd))
+        m_z = jnp.sum(self.r * dfy)
+        return jnp.stack([0.0 * f_y, f_y, f_z]), jnp.stack([m_x, m_y, m_z])
+
+    def state_rate_from_omega(self, omega_W, z):
+        """``μ̇ = −(U/b) λ`` [m/s²], flat like ``z``, with U = rΩ the strip's speed."""
+        u_y, u_z, lam = self._strips(omega_W, z)
+        u2 = u_y**2 + u_z**2
+        safe = u2 > 1e-60  # at rest the states hold (a finite gradient there too)
+        speed = jnp.where(safe, jnp.sqrt(jnp.where(safe, u2, 1.0)), 0.0)
+        return (-(speed / (0.5 * self.c))[:, None] * lam).reshape(-1)
+
+    # -- the interface of wingbeat.aero.motion for models with states --------------------
+    def loads(self, motion, z):
+        """``(force_W, moment_W)`` in wing axes at the wing's motion and state."""
+        return self.loads_from_omega(motion.omega_W, z)
+
+    def state_rate(self, motion, z):
+        """``ż`` [m/s²] at the wing's motion and state."""
+        return self.state_rate_from_omega(motion.omega_W, z)

@@ -52,6 +52,11 @@ CALIBRATED = (
 _DIM_TOL_MM = 0.1  # the issue's tolerance on Table 2.1 (its values are printed to 0.1 mm)
 _FREE_PLAY_TOL_MM = 0.15
 _RIGID_NOTE = "rigid quasi-steady wing (not the thesis's flexible beam + Peters)"
+_PETERS_NOTE = (
+    "[studies.unsteady_inflow]: the quasi-steady row's wing, root spring (calibrated "
+    "to 45° with quasi-steady loads) and stroke, with Peters' inflow on 8 "
+    "blade-element strips; the wing then meets the air steeper at mid-stroke"
+)
 
 
 def comparison(run) -> list[Row]:
@@ -107,6 +112,29 @@ def comparison(run) -> list[Row]:
                         "18.84 (measured); 17.54 (thesis)", f"{v:.2f}", "gf",
                         *within(v, PAPER["thrust_gf_11p4hz_measured"], rel=0.25),
                         _RIGID_NOTE + "; chord 57 mm assumed; judged against the measured 18.84"))  # fmt: skip
+    unsteady = s.get("unsteady_inflow")
+    if unsteady is not None:
+        ut = unsteady["trials"]
+        if "design" in ut:
+            v = ut["design"]["thrust_gf"] or float("nan")
+            rows.append(Row("thrust at 24 Hz, ±82°, 70 mm wing: rigid wing + Peters inflow",
+                            "6.0 (thesis: flexible wing + Peters); 6.4 (3-D FSI)", f"{v:.2f}",
+                            "gf", *within(v, PAPER["thrust_gf_24hz_thesis"], rel=0.25),
+                            _PETERS_NOTE + "; judged against the thesis's 6.0"))  # fmt: skip
+        if "test_wing" in ut:
+            v = ut["test_wing"]["thrust_gf"] or float("nan")
+            rows.append(Row("thrust at 11.4 Hz, ±82°, 125 mm test wing: rigid wing + Peters inflow",
+                            "17.54 (thesis: flexible wing + Peters); 18.84 (measured)", f"{v:.2f}",
+                            "gf", *within(v, PAPER["thrust_gf_11p4hz_computed"], rel=0.25),
+                            _PETERS_NOTE + "; judged against the thesis's computed 17.54, the "
+                            "model with the same inflow"))  # fmt: skip
+    for combo in ("quasi-steady", "Peters inflow"):
+        rows.append(Row(f"thrust, flexible wing + {combo} (24 Hz; 11.4 Hz)",
+                        "6.0; 17.54 (thesis, flexible + Peters)", "not modelled", "gf",
+                        NOT_COMPARABLE,
+                        note="the wing beam (wingbeat.structures.beam) passes its closed forms "
+                        "but is not yet a wing of the vehicle's dynamics: the rigid wing's "
+                        "calibrated root spring stands for its twist"))  # fmt: skip
     cm = s.get("control_moment_mN_mm")
     if cm is not None:
         for name in ("roll", "yaw", "pitch"):
@@ -166,6 +194,8 @@ def calibrate(resolved=None, verbose=True):
     target = np.radians(TARGET_AOA_DEG)
     params, metrics, messages, ok = [], [], [], True
     for name, _, trial in trial_designs(resolved):
+        if name not in ("design", "test_wing"):  # the trials CALIBRATED names
+            continue
         k0 = trial.design.wings.rotation.hinge_stiffness
         k, achieved, msg, good = calibrate_root_stiffness(trial, target, k0)
         if verbose:

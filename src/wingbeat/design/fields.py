@@ -12,7 +12,7 @@ import math
 import re
 from typing import Annotated
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict
 
 from wingbeat.errors import DesignError
 from wingbeat.units import DIMENSIONS, parse_quantity
@@ -112,6 +112,22 @@ NonNegativeFloat = Annotated[float, BeforeValidator(_nonnegative_number)]
 
 FiniteFloat = Annotated[float, BeforeValidator(_finite_number)]
 """A plain (dimensionless) finite number (a number, not a string or a boolean)."""
+
+
+def _inflow_states(value):
+    if value is None:
+        return value
+    from wingbeat.aero.peters import check_inflow_states  # only when the key is given
+
+    try:
+        return check_inflow_states(value)
+    except DesignError as err:
+        raise ValueError(f"{err.problem} ({err.allowed})") from None
+
+
+InflowStates = Annotated[int | None, AfterValidator(_inflow_states)]
+"""Peters' number of inflow states per strip, or None for the default: 1 … 15 (from 16 the
+model is unstable; :func:`wingbeat.aero.peters.check_inflow_states`)."""
 
 
 _SLUG = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")

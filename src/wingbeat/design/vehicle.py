@@ -41,6 +41,7 @@ __all__ = [
     "ResolvedVehicle",
     "Variant",
     "passive_comparison_design",
+    "unsteady_inflow_design",
     "VehicleDesign",
     "build_system",
     "crank_drive",
@@ -398,6 +399,14 @@ def _check_studies(
     tec = d.transmission.type == "tec-linkage"
     for name in st.TEC:
         needs[name] = (tec, "a tec-linkage transmission on a prescribed-stroke drive")
+    needs["unsteady_inflow"] = (
+        tec
+        and d.aerodynamics.type == "passive-rotation"
+        and not getattr(d.aerodynamics, "has_states", False)
+        and d.wings.type == "rectangular-plate",
+        "a tec-linkage transmission with quasi-steady passive-rotation aerodynamics "
+        '(inflow = "quasi-steady") on rectangular-plate wings',
+    )
     mfi = d.transmission.type == "mfi-thorax"
     for name in st.MFI:
         needs[name] = (mfi, "an mfi-thorax transmission (the MFI thorax's spars)")
@@ -509,6 +518,15 @@ def _check_control_studies(design: VehicleDesign) -> None:
             else:
                 raise  # not from the replaced tables
             raise DesignError(key, err.value, err.problem, err.allowed) from None
+
+
+def unsteady_inflow_design(design: VehicleDesign) -> VehicleDesign:
+    """The design with Peters' inflow on its passive-rotation strips, as
+    ``[studies.unsteady_inflow]`` asks (and no studies): what that study solves."""
+    st = design.studies.unsteady_inflow
+    aero = design.aerodynamics.model_copy(update={"inflow": "peters", "strips": st.strips,
+                                                  "inflow_states": st.inflow_states})  # fmt: skip
+    return design.model_copy(update={"aerodynamics": aero, "studies": Studies()})
 
 
 def passive_comparison_design(design: VehicleDesign) -> VehicleDesign:

@@ -7,8 +7,10 @@ inertial and aerodynamic loads and the moment of its **pitch control**: a servo 
 turns the main shaft through the trailing-edge-control (TEC) linkage, with the servo
 gearbox's free play between them.
 
-State ``y = (ψ_1 … ψ_n, θ_1 … θ_n, ψ̇_1 … ψ̇_n, θ̇_1 … θ̇_n)``: wing pitch angles [rad],
-servo output angles [rad] and their rates. Wing order is (left, right), each in its own
+State ``y = (ψ_1 … ψ_n, θ_1 … θ_n, ψ̇_1 … ψ̇_n, θ̇_1 … θ̇_n, z)``: wing pitch angles [rad],
+servo output angles [rad], their rates, and the internal states ``z`` of aerodynamic
+models that have them (Peters' inflow, :mod:`wingbeat.aero.unsteady`; wing by wing,
+empty for quasi-steady models). Wing order is (left, right), each in its own
 right-handed S and W frames (``docs/conventions.md``).
 
 Per wing, with ``χ(θ)`` the main-shaft twist the linkage gives for servo angle θ
@@ -42,6 +44,7 @@ import jax.numpy as jnp
 
 from wingbeat.actuators.servo import BacklashServo, backlash_torque
 from wingbeat.aero.motion import WingMotion
+from wingbeat.aero.motion import n_states as aero_states
 from wingbeat.dynamics.wing_kinematics import (
     MIRROR_Y,
     R_BS_RIGHT,
@@ -163,10 +166,17 @@ class PrescribedStrokeSystem(eqx.Module):
         return tuple(f"psi_{s}" for s in sides) + tuple(f"servo_{s}" for s in sides)
 
     @property
+    def n_aero_states(self) -> int:
+        """Number of internal aerodynamic states, all wings."""
+        return sum(aero_states(w.aero) for w in self.wings)
+
+    @property
     def state_names(self) -> tuple[str, ...]:
-        """Names of the state components (coordinates, then their rates)."""
+        """Names of the state components (coordinates, their rates, aerodynamic states)."""
         q = self.coordinate_names
-        return q + tuple(f"{n}_dot" for n in q)
+        z = tuple(f"aero_{i}_{k}" for i, w in enumerate(self.wings)
+                  for k in range(aero_states(w.aero)))  # fmt: skip
+        return q + tuple(f"{n}_dot" for n in q) + z
 
     @property
     def autonomous(self) -> bool:
@@ -184,11 +194,20 @@ class PrescribedStrokeSystem(eqx.Module):
         chi, _ = self.pitch.twist(cmd)
         rest = jnp.stack([w.hinge_rest_angle for w in self.wings])
         n = self.n_wings
-        return jnp.concatenate([chi + rest, cmd, jnp.zeros(2 * n)])
+        return jnp.concatenate([chi + rest, cmd, jnp.zeros(2 * n + self.n_aero_states)])
 
     def _split(self, y):
         n = self.n_wings
-        return y[:n], y[n : 2 * n], y[2 * n : 3 * n], y[3 * n :]
+        return y[:n], y[n : 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n]
+
+    def _aero_split(self, y):
+        """Each wing's internal aerodynamic states (None for a model without)."""
+        out, start = [], 4 * self.n_wings
+        for w in self.wings:
+            k = aero_states(w.aero)
+            out.append(y[start : start + k] if k else None)
+            start += k
+        return out
 
     # -- wing motion ------------------------------------------------------------------------
     def wing_angles(self, t, y):
@@ -211,8 +230,12 @@ class PrescribedStrokeSystem(eqx.Module):
     def aero_loads(self, t, y):
         """Per-wing aerodynamic ``(force_W, moment_W)`` [N], [N m], each (n_wings, 3)."""
         fs, ms = [], []
-        for wing, m in zip(self.wings, self.wing_motions(t, y), strict=True):
-            f, mo = (jnp.zeros(3), jnp.zeros(3)) if wing.aero is None else wing.aero.loads(m)
+        for wing, m, z in zip(self.wings, self.wing_motions(t, y), self._aero_split(y),
+                              strict=True):  # fmt: skip
+            if wing.aero is None:
+                f, mo = jnp.zeros(3), jnp.zeros(3)
+            else:
+                f, mo = wing.aero.loads(m) if z is None else wing.aero.loads(m, z)
             fs.append(f)
             ms.append(mo)
         return jnp.stack(fs), jnp.stack(ms)
@@ -275,7 +298,13 @@ class PrescribedStrokeSystem(eqx.Module):
         """``ẏ`` for state ``y``; diffrax signature."""
         _, _, psid, thetad = self._split(y)
         psidd, thetadd = self.accelerations(t, y)
-        return jnp.concatenate([psid, thetad, psidd, thetadd])
+        if self.n_aero_states == 0:
+            return jnp.concatenate([psid, thetad, psidd, thetadd])
+        motions = self.wing_motions(t, y)
+        zd = [w.aero.state_rate(m, z)
+              for w, m, z in zip(self.wings, motions, self._aero_split(y), strict=True)
+              if z is not None]  # fmt: skip
+        return jnp.concatenate([psid, thetad, psidd, thetadd, *zd])
 
     # -- study outputs -------------------------------------------------------------------------
     def stroke_torques(self, t, y):

@@ -22,7 +22,7 @@ from wingbeat.studies.tec_vehicle import (
     TECRun,
 )
 
-__all__ = ["datasets", "figures", "frequency_key", "model_label", "summary"]
+__all__ = ["datasets", "figures", "frequency_key", "model_label", "summary", "unsteady_label"]
 
 GF = 1e3 / G0  # N -> gf
 MN_MM = 1e6  # N m -> mN mm
@@ -36,6 +36,16 @@ def model_label(r: TECRun) -> str:
     return (f"rigid wing pitching on a root spring (calibrated), quasi-steady blade element "
             f"({d.aerodynamics.coefficients}), prescribed ±{np.degrees(d.drive.amplitude):g}° "
             "sinusoidal stroke; not the thesis's flexible beam + Peters unsteady model")  # fmt: skip
+
+
+def unsteady_label(r: TECRun) -> str:
+    """One line naming the model of ``[studies.unsteady_inflow]``'s cycles."""
+    a = next(iter(r.unsteady_designs.values())).design.aerodynamics
+    n = a.inflow_states if a.inflow_states is not None else "8 (default)"
+    return (
+        f"the same rigid wing and root spring, blade element on {a.strips} strips with "
+        f"Peters' finite-state inflow ({n} states per strip, docs/models.md section 38)"
+    )
 
 
 def _f(x, nd=4):
@@ -131,6 +141,13 @@ def summary(r: TECRun) -> dict:
             n: {a: _f(v * MN_MM, 2) for a, v in zip(AXIS_NAMES, m.moment(n), strict=True)}
             for n in m.cycles
         }
+    if r.unsteady is not None:
+        blocks = {}
+        for name, c in r.unsteady.items():
+            d = r.unsteady_designs[name].design
+            blocks[name] = {"frequency_hz": d.drive.frequency, "span_mm": _f(d.wings.span * 1e3, 3),
+                            **_cycle_summary(c)}  # fmt: skip
+        out["unsteady_inflow"] = {"model": unsteady_label(r), "trials": blocks}
     return out
 
 
@@ -171,7 +188,8 @@ def _inputs(d) -> dict:
 
 def datasets(r: TECRun) -> dict[str, xr.Dataset]:
     """``cycle_<trial>``, ``free_play_<twist>_<mode>``, ``control_moments`` and
-    ``control_<input>`` (with ``control_neutral``), ``tec_linkage``, ``tec_grid`` and
+    ``control_<input>`` (with ``control_neutral``), ``unsteady_cycle_<trial>`` (Peters
+    inflow), ``tec_linkage``, ``tec_grid`` and
     ``tec_free_play_map`` (SI, ``units`` attributes; each cycle carries the design values
     it was computed for)."""
     from wingbeat import __version__
@@ -210,6 +228,20 @@ def datasets(r: TECRun) -> dict[str, xr.Dataset]:
             attrs = {**base, **_inputs(d), "trial": m.trial, "input": n,
                      "twist_commands_rad": np.array(lr) * m.twist}  # fmt: skip
             out[f"control_{n}"] = _cycle_dataset(c, attrs)
+    if r.unsteady is not None:
+        for name, c in r.unsteady.items():
+            d = r.unsteady_designs[name].design
+            out[f"unsteady_cycle_{name}"] = _cycle_dataset(
+                c,
+                {
+                    **base,
+                    "model": unsteady_label(r),
+                    "trial": name,
+                    **_inputs(d),
+                    "strips": d.aerodynamics.strips,
+                    "inflow_states": d.aerodynamics.inflow_states or 8,
+                },  # fmt: skip
+            )
     if r.optimum is not None:
         out["tec_linkage"] = r.optimum.to_xarray().assign_attrs(base)
         out["tec_grid"] = r.grid.to_xarray().assign_attrs(base)
@@ -258,12 +290,22 @@ def _fig_thrust(r: TECRun):
                 f"{d.drive.frequency:g} Hz; cycle mean (dotted) "
                 f"{thrust.display(c.thrust):.2f} {thrust.unit}")  # fmt: skip
         ax.axhline(thrust.display(c.thrust), color=color, ls=":", lw=1)
+        u = (r.unsteady or {}).get(name)
+        if u is not None:
+            ax.plot(_phase(u), fz.display(u.force_B[:, :, 2].sum(axis=1)), "--", color=color,
+                    label=f"{name.replace('_', ' ')}, Peters inflow: cycle mean "
+                    f"{thrust.display(u.thrust):.2f} {thrust.unit}")  # fmt: skip
     ax.axhline(0, color="0.6", lw=0.6, zorder=1)
     ax.set_xlabel(quantity("cycle_phase").label)
     ax.set_ylabel(fz.label)
     style.legend_below(ax, ncols=2)
-    ax.set_title("Vertical force over one steady cycle (rigid wing on a root spring, "
-                 "quasi-steady aerodynamics)", loc="left")  # fmt: skip
+    what = (
+        "quasi-steady (solid) and Peters-inflow (dashed) aerodynamics"
+        if r.unsteady
+        else "quasi-steady aerodynamics"
+    )
+    ax.set_title(f"Vertical force over one steady cycle (rigid wing on a root spring, {what})",
+                 loc="left")  # fmt: skip
     return fig
 
 

@@ -7,9 +7,12 @@ whose transmission is a ``tec-linkage``:
 - ``[studies.tec_linkage]``: the linkage optimisation (:func:`~wingbeat.studies.tec_design.optimise_tec`),
   its grid check and the free-play map;
 - ``[studies.free_play]``: the cycle with and without the servo's free play at each twist;
-- ``[studies.control_moments]``: cycle-mean moments about the centre of mass per input.
+- ``[studies.control_moments]``: cycle-mean moments about the centre of mass per input;
+- ``[studies.unsteady_inflow]``: each trial's steady cycle again with Peters' inflow on
+  its blade-element strips (:func:`~wingbeat.design.vehicle.unsteady_inflow_design`).
 
-Every steady state shares one compiled solve (the systems differ only in numbers).
+Every quasi-steady steady state shares one compiled solve (the systems differ only in
+numbers); the Peters systems share a second one.
 :mod:`wingbeat.reports.tec_vehicle` turns the frozen :class:`TECRun` into files.
 """
 
@@ -23,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wingbeat.analysis.periodic import PeriodicSolution, arrays_as_leaves
-from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.design.vehicle import ResolvedVehicle, resolve, unsteady_inflow_design
 from wingbeat.studies.steady import solve
 
 __all__ = [
@@ -229,6 +232,10 @@ class TECRun:
         free play amplified over the grid (None without ``[studies.tec_linkage]``)
     free_play : FreePlayComparison or None
     moments : ControlMoments or None
+    unsteady : dict name -> SteadyCycle, or None
+        ``[studies.unsteady_inflow]``: each trial with Peters' inflow (same twist commands).
+    unsteady_designs : dict name -> ResolvedVehicle, or None
+        What each of those was computed for.
     """
 
     resolved: ResolvedVehicle
@@ -240,6 +247,8 @@ class TECRun:
     free_play_map: object | None
     free_play: FreePlayComparison | None
     moments: ControlMoments | None
+    unsteady: dict | None = None
+    unsteady_designs: dict | None = None
 
     @property
     def success(self) -> bool:
@@ -251,6 +260,8 @@ class TECRun:
             ok = ok and all(c.success for m in self.free_play.cycles.values() for c in m.values())
         if self.moments is not None:
             ok = ok and self.moments.success
+        if self.unsteady is not None:
+            ok = ok and all(c.success for c in self.unsteady.values())
         return ok
 
 
@@ -384,7 +395,16 @@ def run_tec_vehicle(resolved: ResolvedVehicle, progress=None) -> TECRun:
             cycles[name] = steady_cycle(sysn, r.design.solver, arms)
         moments = ControlMoments(cm.trial, cm.twist, {k: tuple(v) for k, v in cm.inputs.items()},
                                  neutral, cycles)  # fmt: skip
-    return TECRun(resolved, trials, labels, designs, optimum, grid, fp_map, free, moments)
+    unsteady = unsteady_designs = None
+    if st.unsteady_inflow is not None:
+        unsteady, unsteady_designs = {}, {}
+        for name, _, r in trial_designs(resolved):
+            say(f"steady cycle with Peters inflow, {name}")
+            ru = resolve(unsteady_inflow_design(r.design), r.source)
+            unsteady[name] = steady_cycle(ru.system, ru.design.solver, arms)
+            unsteady_designs[name] = ru
+    return TECRun(resolved, trials, labels, designs, optimum, grid, fp_map, free, moments,
+                  unsteady, unsteady_designs)  # fmt: skip
 
 
 def calibrate_root_stiffness(resolved: ResolvedVehicle, target_aoa: float, k0: float,

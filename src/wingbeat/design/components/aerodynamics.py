@@ -9,7 +9,8 @@ the wing table, and checks that the wings' rotation is one it can work with.
 - ``passive-rotation`` — the quasi-steady blade element of passively rotating wings
   (Whitney & Wood 2010): translational lift and drag at the angle of attack the wing's
   own rotation gives, centre of pressure moving with α, rotational damping (it reads ψ
-  and ψ̇ from the wing's motion, so it also serves wings whose rotation is ``driven``).
+  and ψ̇ from the wing's motion, so it also serves wings whose rotation is ``driven``);
+  ``inflow = "peters"`` puts Peters' finite-state inflow on each strip (hover too).
 - ``stroke-plane`` — lift and drag at an angle of attack set by the rotation
   (``correlated``: α(φ); ``fixed``: 90°), moments from ∫c r³ dr (Finio et al.).
 
@@ -24,15 +25,22 @@ from typing import Literal
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import CorrelatedStrokeAero, RotationCorrelation, StrokePlaneAero
 from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero
-from wingbeat.aero.peters import DEFAULT_INFLOW_STATES, check_inflow_states
+from wingbeat.aero.peters import DEFAULT_INFLOW_STATES
 from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
-from wingbeat.aero.unsteady import PetersStripWingAero
-from wingbeat.design.fields import FiniteFloat, NonNegativeFloat, PositiveFloat, Quantity, Strict
+from wingbeat.aero.unsteady import PetersPassiveAero, PetersStripWingAero
+from wingbeat.design.fields import (
+    FiniteFloat,
+    InflowStates,
+    NonNegativeFloat,
+    PositiveFloat,
+    Quantity,
+    Strict,
+)
 from wingbeat.errors import DesignError
 
 CoefficientSet = Literal["normal-sine", "dickinson1999", "wang2004", "whitney-wood2010"]
@@ -67,23 +75,13 @@ class StrokeTorqueTable(Strict):
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
     free_stream: Quantity("velocity", ge=0) = "0 m/s"
     strips: int | None = Field(default=None, ge=4, le=4096)
-    inflow_states: int | None = None
+    inflow_states: InflowStates = None
     added_mass: bool = False
 
     @property
     def has_states(self) -> bool:
         """True if the model carries internal (inflow) states."""
         return self.method == "peters"
-
-    @field_validator("inflow_states")
-    @classmethod
-    def _stable_states(cls, value):
-        if value is None:
-            return value
-        try:
-            return check_inflow_states(value)
-        except DesignError as err:
-            raise ValueError(f"{err.problem} ({err.allowed})") from None
 
     @model_validator(mode="after")
     def _peters_keys(self):
@@ -138,7 +136,12 @@ class StrokeTorqueTable(Strict):
 
 
 class PassiveRotationTable(Strict):
-    """``type = "passive-rotation"``: Whitney & Wood's quasi-steady model."""
+    """``type = "passive-rotation"``: Whitney & Wood's quasi-steady model.
+
+    ``inflow = "peters"``: the same blade element on ``strips`` strips (default 8) with
+    Peters' finite-state inflow on each (:class:`~wingbeat.aero.unsteady.PetersPassiveAero`,
+    ``inflow_states`` per strip); needs the wing outline (``rectangular-plate``).
+    """
 
     type: Literal["passive-rotation"]
     coefficients: FlowCoefficientSet = "whitney-wood2010"
@@ -147,6 +150,23 @@ class PassiveRotationTable(Strict):
     cop_offset: FiniteFloat = 0.05
     air_density: Quantity("density", gt=0) = "1.225 kg/m**3"
     added_mass: bool = False
+    inflow: Literal["quasi-steady", "peters"] = "quasi-steady"
+    strips: int | None = Field(default=None, ge=2, le=256)
+    inflow_states: InflowStates = None
+
+    @property
+    def has_states(self) -> bool:
+        """True if the model carries internal (inflow) states."""
+        return self.inflow == "peters"
+
+    @model_validator(mode="after")
+    def _peters_keys(self):
+        if self.inflow != "peters":
+            for key in ("strips", "inflow_states"):
+                if getattr(self, key) is not None:
+                    raise ValueError(f"{key} is a key of inflow = 'peters' only (the "
+                                     "quasi-steady model integrates the outline exactly)")  # fmt: skip
+        return self
 
     def build(self, wings, key: str = "aerodynamics"):
         """The model of one wing (DesignError if the wings' rotation is correlated: this
@@ -156,6 +176,21 @@ class PassiveRotationTable(Strict):
                               "reads the angle of attack from the wing's own rotation; "
                               "correlated wings prescribe it",
                               'type = "stroke-plane", or wings.rotation.type = "passive" / "fixed"')  # fmt: skip
+        if self.has_states:
+            if wings.type != "rectangular-plate":
+                raise DesignError(f"{key}.inflow", self.inflow,
+                                  "puts its states on strips of the wing outline",
+                                  'wings.type = "rectangular-plate", or inflow = "quasi-steady"')  # fmt: skip
+            plan = wings.planform()
+            return PetersPassiveAero.from_planform(
+                plan, self.strips if self.strips is not None else 8,
+                coefficients=COEFFICIENT_MODELS[self.coefficients](),
+                center_of_pressure=LinearCenterOfPressure(self.cop_slope, self.cop_offset),
+                rotational_damping=self.rotational_damping, rho=self.air_density,
+                inflow_states=(self.inflow_states if self.inflow_states is not None
+                               else DEFAULT_INFLOW_STATES),
+                added_mass=_air(self, wings),
+            )  # fmt: skip
         if wings.type == "rectangular-plate":
             integrals = wings.aero_integrals()
         else:

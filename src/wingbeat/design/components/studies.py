@@ -17,7 +17,7 @@ from pydantic import AfterValidator, Field, model_validator
 
 from wingbeat.design.components import AERODYNAMICS, one_of
 from wingbeat.design.components.wings import Rotation
-from wingbeat.design.fields import FiniteFloat, PositiveFloat, Quantity, Strict
+from wingbeat.design.fields import FiniteFloat, InflowStates, PositiveFloat, Quantity, Strict
 
 
 class GearStudy(Strict):
@@ -132,6 +132,17 @@ class FreePlayStudy(Strict):
 
     twists: list[Quantity("angle")] = Field(default_factory=lambda: [0.0], min_length=1)
     harmonics: int = Field(default=10, ge=1, le=100)
+
+
+class UnsteadyInflowStudy(Strict):
+    """``[studies.unsteady_inflow]``: the steady cycle of the design and of each
+    ``[variants.*]`` again with Peters' finite-state inflow on the strips of its
+    passive-rotation blade element (``aerodynamics.inflow = "peters"`` with ``strips``
+    strips and ``inflow_states`` states each; docs/models.md section 38) — the same wing,
+    root stiffness and twist — so the thrust of both models is reported side by side."""
+
+    strips: int = Field(default=8, ge=2, le=256)
+    inflow_states: InflowStates = None
 
 
 def _twist_pair(pair: list[float]) -> list[float]:
@@ -459,6 +470,7 @@ class Studies(Strict):
     tec_linkage: TECLinkageStudy | None = None
     free_play: FreePlayStudy | None = None
     control_moments: ControlMomentStudy | None = None
+    unsteady_inflow: UnsteadyInflowStudy | None = None
     two_stage: TwoStageStudy | None = None
     flexures: FlexureStudy | None = None
     thorax_modes: ThoraxModeStudy | None = None
@@ -469,7 +481,8 @@ class Studies(Strict):
     thorax_steady_state: ThoraxSteadyStateStudy | None = None
     stroke_control: StrokeControlStudy | None = None
 
-    TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments")
+    TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments",
+                                      "unsteady_inflow")  # fmt: skip
     """The studies of a prescribed-stroke vehicle on a TEC linkage."""
 
     MFI: ClassVar[tuple[str, ...]] = (
