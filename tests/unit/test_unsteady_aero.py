@@ -214,6 +214,38 @@ def test_passive_peters_steady_limit_is_the_quasi_steady_model(omega):
         np.testing.assert_allclose(lam0, share * np.asarray(-pp.r * om[1]), rtol=1e-10)
 
 
+def test_passive_peters_loads_are_the_quasi_steady_ones_at_the_effective_normal_velocity():
+    """Off the steady limit: one strip's force and moment (C_N, C_T, centre of pressure,
+    damping) at (ω, z) equal the quasi-steady loads at the angular velocity whose normal
+    hinge velocity is u_z − λ₀ (ω_y' = −(u_z − λ₀)/r), to 1e-12; and at rest the model
+    is finite with finite derivatives (forward mode, first and second order)."""
+    from wingbeat.aero.coefficients import COEFFICIENT_MODELS
+    from wingbeat.aero.unsteady import PetersPassiveAero
+
+    one = PetersPassiveAero([0.05], [0.032], [-0.004], [0.01],
+                            COEFFICIENT_MODELS["dickinson1999"]())  # fmt: skip
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        om = jnp.asarray(rng.normal(0.0, 150.0, 3))
+        z = jnp.asarray(rng.normal(0.0, 2.0, one.n_states))
+        lam0 = float(one.induced_velocity(om, z)[0])
+        u_ze = float(-0.05 * om[1]) - lam0
+        om_e = om.at[1].set(-u_ze / 0.05)
+        f, m = one.loads_from_omega(om, z)
+        f0, m0 = one.loads_from_omega(om_e, one.quasi_steady_state(om_e))
+        scale = float(jnp.max(jnp.abs(f0)))
+        np.testing.assert_allclose(np.asarray(f), np.asarray(f0), rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(np.asarray(m), np.asarray(m0), rtol=0,
+                                   atol=1e-12 * scale * 0.05)  # fmt: skip
+    z = jnp.asarray(rng.normal(0.0, 2.0, one.n_states))
+    zero = jnp.zeros(3)
+    for fn in (lambda o: one.loads_from_omega(o, z)[1], lambda o: one.state_rate_from_omega(o, z)):
+        assert np.all(np.isfinite(np.asarray(fn(zero))))
+        assert np.all(np.isfinite(np.asarray(jax.jacfwd(fn)(zero))))
+        assert np.all(np.isfinite(np.asarray(jax.jacfwd(jax.jacfwd(fn))(zero))))
+    np.testing.assert_array_equal(np.asarray(one.state_rate_from_omega(zero, z)), 0.0)
+
+
 def test_passive_peters_step_in_angle_of_attack_follows_the_finite_state_wagner_function():
     """A wing translating at constant ω_z meets a small step in ω_y (α ≈ 1e-4): each strip's
     normal force rises as Wagner's φ_N(s) with s = U t / b its own distance travelled in
@@ -262,10 +294,16 @@ def test_passive_peters_design_keys():
     assert d.system.state_names[-1] == "aero_1_11" and len(d.system.initial_state()) == 8 + 24
     with pytest.raises(DesignError) as err:  # a key of the peters inflow only
         load_design(path, {"aerodynamics.strips": 4})
-    assert err.value.key.startswith("aerodynamics") and "strips" in str(err.value)
+    assert err.value.key == "aerodynamics.strips" and "inflow = 'peters'" in str(err.value)
     with pytest.raises(DesignError) as err:
         load_design(path, {"aerodynamics.inflow": "peters", "aerodynamics.inflow_states": 16})
     assert err.value.key == "aerodynamics.inflow_states" and "unstable" in str(err.value)
+    with pytest.raises(DesignError) as err:  # named at the key, with its value
+        load_design(path, {"aerodynamics.inflow_states": 4})
+    assert err.value.key == "aerodynamics.inflow_states" and err.value.value == 4
+    with pytest.raises(DesignError) as err:  # strips need an outline (an inertia table has none)
+        load_design(CASES["drag-parity"].design_path, {"aerodynamics.inflow": "peters"})
+    assert err.value.key == "aerodynamics.inflow" and "rectangular-plate" in str(err.value)
     with pytest.raises(DesignError) as err:  # the study needs quasi-steady aerodynamics
         load_design(path, {"aerodynamics.inflow": "peters"})
     assert err.value.key == "studies.unsteady_inflow"

@@ -147,8 +147,9 @@ def test_written_files_reload_with_units(run):
 def test_peters_inflow_brings_the_rigid_wing_to_the_thesis_model(run):
     """[studies.unsteady_inflow]: the same rigid wing with Peters' inflow on its strips.
     The thesis's model (flexible wing + Peters) gives 6.0 gf at 24 Hz and 17.54 gf for the
-    test wing; with the inflow the rigid wing comes within 25 % of both (measured 6.55 and
-    16.26 gf, 2026-12-24), where quasi-steady loads over-predict 2.3-3 fold."""
+    test wing; with the inflow (and the quasi-steady-calibrated spring) the rigid wing comes
+    within 25 % of both (computed 6.55 and 16.26 gf on 2026-12-24), where quasi-steady loads
+    over-predict 2.3-3 fold."""
     s, _ = run
     un = s["unsteady_inflow"]
     assert "Peters" in un["model"]

@@ -54,8 +54,9 @@ _FREE_PLAY_TOL_MM = 0.15
 _RIGID_NOTE = "rigid quasi-steady wing (not the thesis's flexible beam + Peters)"
 _PETERS_NOTE = (
     "[studies.unsteady_inflow]: the quasi-steady row's wing, root spring (calibrated "
-    "to 45° with quasi-steady loads) and stroke, with Peters' inflow on 8 "
-    "blade-element strips; the wing then meets the air steeper at mid-stroke"
+    "to 45° with quasi-steady loads) and stroke, with Peters' inflow on its "
+    "blade-element strips; the wing then meets the air steeper at mid-stroke, and with the "
+    "spring recalibrated to 45° with the inflow the thrust is 37-49 % higher (docs/models.md §38)"
 )
 
 

@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from wingbeat.aero.peters import DEFAULT_INFLOW_STATES
 from wingbeat.quantities import quantity
 from wingbeat.reports import style
 from wingbeat.studies.tec_vehicle import (
@@ -41,7 +42,7 @@ def model_label(r: TECRun) -> str:
 def unsteady_label(r: TECRun) -> str:
     """One line naming the model of ``[studies.unsteady_inflow]``'s cycles."""
     a = next(iter(r.unsteady_designs.values())).design.aerodynamics
-    n = a.inflow_states if a.inflow_states is not None else "8 (default)"
+    n = a.inflow_states if a.inflow_states is not None else f"{DEFAULT_INFLOW_STATES} (default)"
     return (
         f"the same rigid wing and root spring, blade element on {a.strips} strips with "
         f"Peters' finite-state inflow ({n} states per strip, docs/models.md section 38)"

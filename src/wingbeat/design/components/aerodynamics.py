@@ -25,7 +25,7 @@ from typing import Literal
 
 import jax.numpy as jnp
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import CorrelatedStrokeAero, RotationCorrelation, StrokePlaneAero
@@ -83,11 +83,17 @@ class StrokeTorqueTable(Strict):
         """True if the model carries internal (inflow) states."""
         return self.method == "peters"
 
+    @field_validator("inflow_states")
+    @classmethod
+    def _peters_only(cls, value, info):
+        if value is not None and info.data.get("method") != "peters":
+            raise ValueError("is a key of method = 'peters' only: remove it, or set "
+                             "method = 'peters'")  # fmt: skip
+        return value
+
     @model_validator(mode="after")
     def _peters_keys(self):
         if self.method != "peters":
-            if self.inflow_states is not None:
-                raise ValueError("inflow_states is a key of method = 'peters' only")
             return self
         if not self.free_stream > 0:
             raise ValueError(
@@ -159,14 +165,14 @@ class PassiveRotationTable(Strict):
         """True if the model carries internal (inflow) states."""
         return self.inflow == "peters"
 
-    @model_validator(mode="after")
-    def _peters_keys(self):
-        if self.inflow != "peters":
-            for key in ("strips", "inflow_states"):
-                if getattr(self, key) is not None:
-                    raise ValueError(f"{key} is a key of inflow = 'peters' only (the "
-                                     "quasi-steady model integrates the outline exactly)")  # fmt: skip
-        return self
+    @field_validator("strips", "inflow_states")
+    @classmethod
+    def _peters_only(cls, value, info):
+        if value is not None and info.data.get("inflow") != "peters":
+            raise ValueError("is a key of inflow = 'peters' only (the quasi-steady model "
+                             "integrates the outline exactly): remove it, or set "
+                             "inflow = 'peters'")  # fmt: skip
+        return value
 
     def build(self, wings, key: str = "aerodynamics"):
         """The model of one wing (DesignError if the wings' rotation is correlated: this
