@@ -105,6 +105,9 @@ class AddedMass(eqx.Module):
 
 def added_mass_of(model, phi, psi) -> AddedMass | None:
     """The :class:`AddedMass` an aerodynamic model carries for a wing at stroke ``phi`` and
-    rotation ``psi`` [rad] (its ``added_mass_at``), or None if it has none (or is None)."""
-    at = getattr(model, "added_mass_at", None) if model is not None else None
-    return None if at is None else at(phi, psi)
+    rotation ``psi`` [rad], or None if it has none (or is None): its ``added_mass_at(phi,
+    psi)`` where the air depends on the wing's angles, else its constant ``added_mass``."""
+    if model is None:
+        return None
+    at = getattr(model, "added_mass_at", None)
+    return at(phi, psi) if at is not None else getattr(model, "added_mass", None)

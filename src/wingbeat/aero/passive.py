@@ -206,11 +206,6 @@ class LumpedPassiveAero(eqx.Module):
     def __check_init__(self):
         _check_coefficients(self.rotational_damping, self.rho)
 
-    def added_mass_at(self, phi, psi):
-        """The air the wing carries (:class:`~wingbeat.aero.added_mass.AddedMass`, the same
-        at every ``phi``, ``psi`` [rad]), or None."""
-        return self.added_mass
-
     def loads(self, motion):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin (see
         :mod:`wingbeat.aero.motion`); reads ``motion.omega_W``."""

@@ -183,10 +183,6 @@ class RectangularWingAero(eqx.Module):
     rho: float = RHO_AIR
     added_mass: AddedMass | None = None
 
-    def added_mass_at(self, phi, psi):
-        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
-        return self.added_mass
-
     def resisting_torque(self, phi_dot):
         """Resisting torque about the stroke axis, signed like ``phi_dot`` [N m]."""
         return flap_torque_closed_form(
@@ -223,10 +219,6 @@ class StripWingAero(eqx.Module):
     v_inf: float = 0.0
     rho: float = RHO_AIR
     added_mass: AddedMass | None = None
-
-    def added_mass_at(self, phi, psi):
-        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
-        return self.added_mass
 
     def resisting_torque(self, phi_dot):
         """Resisting torque about the stroke axis, signed like ``phi_dot`` [N m]."""

@@ -80,17 +80,13 @@ def _inflow_matrices(n_states: int):
 
 
 class _StripInflow(eqx.Module):
-    """What both strip models with Peters states share (fields ``r``, ``inflow_states``,
-    ``added_mass`` are the subclasses')."""
+    """What both strip models with Peters states share (the fields ``r`` and
+    ``inflow_states`` are the subclasses')."""
 
     @property
     def n_states(self) -> int:
         """Number of internal states: strips × inflow states per strip."""
         return int(self.r.shape[0]) * self.inflow_states
-
-    def added_mass_at(self, phi, psi):
-        """The :class:`~wingbeat.aero.added_mass.AddedMass` of the wing, or None."""
-        return self.added_mass
 
 
 class PetersStripWingAero(_StripInflow):

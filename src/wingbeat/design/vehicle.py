@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
+from wingbeat.aero.added_mass import added_mass_of
 from wingbeat.design.components import ACTUATORS, AERODYNAMICS, DRIVES, TRANSMISSIONS, WINGS, one_of
 from wingbeat.design.components.studies import Studies
 from wingbeat.design.fields import PositiveFloat, Quantity, Slug, Strict
@@ -349,7 +350,7 @@ def crank_drive(design: VehicleDesign) -> CrankDrive | None:
         return None
     system = build_system(design)
     motor = system.actuators[0]
-    air = system.wings[0].aero.added_mass_at(0.0, 0.0)  # fixed wings: the broadside air
+    air = added_mass_of(system.wings[0].aero, 0.0, 0.0)  # fixed wings: the broadside air
     wing_inertia = system.wings[0].inertia_W[1, 1] + (0.0 if air is None else air.inertia_W[1, 1])
     return CrankDrive(
         mechanism=system.kinematics.mechanism,
