@@ -28,6 +28,24 @@ def run(case_run):
     return r.summary, r.out
 
 
+def _dop853_return(system, c) -> float:
+    """Largest distance, over the state's components, between a steady cycle's start and
+    where scipy's DOP853 (rtol 1e-10) takes it after one period, relative to each
+    component's largest magnitude over the cycle."""
+    import equinox as eqx
+    import jax.numpy as jnp
+    import scipy.integrate
+
+    f = eqx.filter_jit(lambda t, y: system.vector_field(t, y))
+    y0 = np.asarray(c.solution.state[0])
+    end = scipy.integrate.solve_ivp(
+        lambda t, y: np.asarray(f(jnp.asarray(t), jnp.asarray(y))), (0.0, c.solution.period),
+        y0, method="DOP853", rtol=1e-10, atol=1e-12,
+    ).y[:, -1]  # fmt: skip
+    scale = np.maximum(np.abs(np.asarray(c.solution.state)).max(axis=0), 1e-9)
+    return float(np.max(np.abs(end - y0) / scale))
+
+
 def test_linkage_reproduces_table_2_1_and_the_grid(run):
     s, _ = run
     tec = s["tec"]
@@ -111,8 +129,8 @@ def test_comparison_table_reports_every_thesis_number(run):
     text = " ".join(rows)
     for needle in ("Table 2.1", "initial design", "optimised design", "thrust at 24 Hz",
                    "thrust at 11.4 Hz", "roll moment", "yaw moment", "pitch moment",
-                   "rigid wing + Peters inflow", "flexible wing + quasi-steady",
-                   "flexible wing + Peters inflow"):  # fmt: skip
+                   "rigid wing + Peters inflow", "twisting wing + quasi-steady",
+                   "twisting wing + Peters inflow"):  # fmt: skip
         assert needle in text, needle
     for k in ("r1", "r2", "h1", "h2", "h3"):
         row = next(r for q, r in rows.items() if q.startswith("TEC") and f" {k} " in q)
@@ -172,9 +190,6 @@ def test_peters_cycle_is_periodic_under_an_independent_integrator(run):
     """The Peters steady cycle of the design (its 128 inflow states included): scipy's DOP853
     from the cycle's start returns there after one period, and the cycle reproduces the
     run's thrust. Rebuilt from the bundled file, so its solve is the run's compiled one."""
-    import equinox as eqx
-    import jax.numpy as jnp
-    import scipy.integrate
 
     from wingbeat.cases import CASES
     from wingbeat.design.load import load_design
@@ -191,13 +206,61 @@ def test_peters_cycle_is_periodic_under_an_independent_integrator(run):
     assert c.success and c.thrust * GF == pytest.approx(
         s["unsteady_inflow"]["trials"]["design"]["thrust_gf"], abs=2e-3
     )
-    f = eqx.filter_jit(lambda t, y: system.vector_field(t, y))
-    y0 = np.asarray(c.solution.state[0])
-    end = scipy.integrate.solve_ivp(
-        lambda t, y: np.asarray(f(jnp.asarray(t), jnp.asarray(y))), (0.0, c.solution.period),
-        y0, method="DOP853", rtol=1e-10, atol=1e-12,
-    ).y[:, -1]  # fmt: skip
-    scale = np.maximum(np.abs(np.asarray(c.solution.state)).max(axis=0), 1e-9)
-    assert np.max(np.abs(end - y0) / scale) < 1e-5
+    assert _dop853_return(system, c) < 1e-5
     z = np.asarray(c.solution.state)[:, -system.n_aero_states :]
     assert np.abs(z).max() > 0.1  # the inflow is excited [m/s]
+
+
+def test_twisting_wing_cycles(run):
+    """[studies.flexible_wing]: both trials with the sheet twisting about its leading edge,
+    quasi-steady and with Peters' inflow. Each cycle converges and is stable, the wing
+    twists (the tip turns against the root), the inflow lowers the thrust and, with lower
+    loads, twists the wing less; every combination's row reports the thesis's value beside
+    ours."""
+    s, out = run
+    fw = s["flexible_wing"]
+    rows = {r["quantity"]: r for r in s["comparison"]}
+    for name, paper in (("design", PAPER["thrust_gf_24hz_thesis"]),
+                        ("test_wing", PAPER["thrust_gf_11p4hz_computed"])):  # fmt: skip
+        qs, pe = fw["quasi-steady"]["trials"][name], fw["peters"]["trials"][name]
+        for t in (qs, pe):
+            assert t["converged"], t["message"]
+            assert t["max_floquet_multiplier"] < 1.0
+            assert t["tip_twist_amplitude_deg"] > 1.0
+            assert t["mid_stroke_angle_of_attack_deg_left"] == pytest.approx(
+                t["mid_stroke_angle_of_attack_deg_right"], abs=1e-6
+            )
+        assert pe["thrust_gf"] < qs["thrust_gf"]
+        assert pe["tip_twist_amplitude_deg"] < qs["tip_twist_amplitude_deg"]
+        for combo, t in (("quasi-steady", qs), ("Peters inflow", pe)):
+            row = next(r for q, r in rows.items() if f"twisting wing + {combo}" in q
+                       and (("24 Hz" in q) == (name == "design")))  # fmt: skip
+            assert row["wingbeat"] == f"{t['thrust_gf']:.2f}" and f"{paper:g}" in row["paper"]
+    assert "twisting" in fw["peters"]["model"] and "Peters" in fw["peters"]["model"]
+    ds = xr.load_dataset(out / "flexible_cycle_peters_design.nc", engine="h5netcdf")
+    assert ds["tip_twist"].attrs["units"] == "rad" and ds.attrs["twist_elements"] == 4
+    assert ds.attrs["thrust_N"] * 1e3 / 9.80665 == pytest.approx(
+        fw["peters"]["trials"]["design"]["thrust_gf"], abs=1e-3
+    )
+
+
+def test_twisting_cycle_is_periodic_under_an_independent_integrator(run):
+    """The twisting wing's quasi-steady cycle of the design: scipy's DOP853 from the cycle's
+    start returns there after one period (twist nodes included)."""
+
+    from wingbeat.cases import CASES
+    from wingbeat.design.load import load_design
+    from wingbeat.design.vehicle import flexible_wing_design, resolve
+    from wingbeat.reports.tec_vehicle import GF
+    from wingbeat.studies.tec_vehicle import design_shoulders, steady_cycle
+
+    s, _ = run
+    d = load_design(CASES["tec-free-play"].design_path)
+    rf = resolve(flexible_wing_design(d.design, "quasi-steady"), d.source)
+    system = rf.system
+    assert len(system.state_names) == 2 * (4 + 2 * 4)
+    c = steady_cycle(system, rf.design.solver, design_shoulders(d.design))
+    assert c.success and c.thrust * GF == pytest.approx(
+        s["flexible_wing"]["quasi-steady"]["trials"]["design"]["thrust_gf"], abs=2e-3
+    )
+    assert _dop853_return(system, c) < 1e-5

@@ -53,6 +53,7 @@ __all__ = [
     "chord_nodes",
     "equivalent_rectangle",
     "rotational_damping_strips",
+    "strip_loads",
 ]
 
 
@@ -314,20 +315,40 @@ class StripPassiveAero(eqx.Module):
 
     def loads_from_omega(self, omega_W):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each shape (3,)."""
-        r, c, le, w = self.r, self.c, self.le, self.w
-        wx, wy, wz = omega_W[0], omega_W[1], omega_W[2]
-        # translation of the hinge line at each strip: (0, r ωz, −r ωy)
-        u_y, u_z = r * wz, -r * wy
-        u2 = u_y**2 + u_z**2
-        _, alpha, _, _ = _flow(omega_W)  # α is the same on every strip of a rigid wing
-        q = 0.5 * self.rho * u2 * c * w  # dynamic pressure × strip area
-        dfz = -jnp.sign(u_z) * q * self.coefficients.normal(alpha)
-        dfy = jnp.sign(u_y) * q * self.coefficients.tangential(alpha)
-        y_cp = le + self.center_of_pressure(alpha) * c
-        dfz_rd, mx_rd = rotational_damping_strips(self, wx)
-        f_y = jnp.sum(dfy)
-        f_z = jnp.sum(dfz) + jnp.sum(dfz_rd)
-        m_x = jnp.sum(y_cp * dfz) + jnp.sum(mx_rd)
-        m_y = -jnp.sum(r * (dfz + dfz_rd))
-        m_z = jnp.sum(r * dfy)
-        return jnp.stack([0.0 * f_y, f_y, f_z]), jnp.stack([m_x, m_y, m_z])
+        f, m = self.strip_loads(jnp.broadcast_to(omega_W, (self.r.shape[0], 3)))
+        return jnp.sum(f, axis=0), jnp.sum(m, axis=0)
+
+    def strip_loads(self, omega_S, z=None):
+        """Each strip's ``(force, moment)`` [N], [N m], (n, 3) each, in its own wing axes
+        about the W origin, when strip k turns at ``omega_S[k]`` [rad/s] (a twisting wing,
+        :mod:`wingbeat.dynamics.twisting_wing`); ``z`` is unused (no states)."""
+        return strip_loads(self, omega_S)
+
+
+def strip_loads(model, omega_S, induced=None):
+    """Each blade element's aerodynamic force and moment about the W origin [N], [N m],
+    (n, 3) each, in the element's own wing axes, when element k turns at ``omega_S[k]``
+    (n, 3) [rad/s] (its hinge line at radius ``model.r[k]`` moves at ``(0, r ω_z, −r ω_y)``).
+
+    ``induced`` (n,) [m/s]: a normal velocity induced at each element (Peters' λ₀,
+    :mod:`wingbeat.aero.unsteady`), subtracted from the hinge line's; None for the
+    quasi-steady model. ``model`` has ``r, c, le, w, y_nodes, y_weights, coefficients,
+    center_of_pressure, rotational_damping, rho`` (:class:`StripPassiveAero`).
+    """
+    r, c = model.r, model.c
+    u_y, u_z = r * omega_S[:, 2], -r * omega_S[:, 1]
+    if induced is not None:
+        u_z = u_z - induced
+    u2 = u_y**2 + u_z**2
+    safe = u2 > 1e-60
+    alpha = jnp.where(safe, jnp.arctan2(jnp.where(safe, jnp.abs(u_z), 1.0),
+                                        jnp.where(safe, jnp.abs(u_y), 0.0)), 0.0)  # fmt: skip
+    q = 0.5 * model.rho * u2 * c * model.w  # dynamic pressure × strip area
+    dfz = -jnp.sign(u_z) * q * model.coefficients.normal(alpha)
+    dfy = jnp.sign(u_y) * q * model.coefficients.tangential(alpha)
+    y_cp = model.le + model.center_of_pressure(alpha) * c
+    dfz_rd, mx_rd = rotational_damping_strips(model, omega_S[:, 0][:, None])
+    fz = dfz + dfz_rd
+    force = jnp.stack([jnp.zeros_like(dfy), dfy, fz], -1)
+    moment = jnp.stack([y_cp * dfz + mx_rd, -r * fz, r * dfy], -1)
+    return force, moment

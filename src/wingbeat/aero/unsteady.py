@@ -64,7 +64,7 @@ from wingbeat.aero.passive import (
     LinearCenterOfPressure,
     _check_coefficients,
     chord_nodes,
-    rotational_damping_strips,
+    strip_loads,
 )
 from wingbeat.aero.peters import DEFAULT_INFLOW_STATES, check_inflow_states, peters_coefficients
 from wingbeat.aero.quasi_steady import RHO_AIR, stroke_torque_loads
@@ -247,8 +247,9 @@ class PetersPassiveAero(_StripInflow):
 
     def _strips(self, omega_W, z):
         """Chordwise and normal hinge-line velocities ``u_y``, ``u_z`` (n,) [m/s] and the
-        inflow states λ (n, N) [m/s]."""
-        u_y, u_z = self.r * omega_W[2], -self.r * omega_W[1]
+        inflow states λ (n, N) [m/s]; ``omega_W`` (3,) for the wing, or (n, 3) one per strip."""
+        omega_S = jnp.broadcast_to(omega_W, (self.r.shape[0], 3))
+        u_y, u_z = self.r * omega_S[:, 2], -self.r * omega_S[:, 1]
         mu = z.reshape(self.r.shape[0], self.inflow_states)
         lam = (mu + u_z[:, None] * self.c_vec) @ self.A_inv.T
         return u_y, u_z, lam
@@ -263,29 +264,23 @@ class PetersPassiveAero(_StripInflow):
         _, _, lam = self._strips(omega_W, z)
         return 0.5 * lam @ self.b_vec
 
+    def strip_loads(self, omega_S, z):
+        """Each strip's ``(force, moment)`` [N], [N m], (n, 3) each, in its own wing axes
+        about the W origin, strip k turning at ``omega_S[k]`` [rad/s] (or all at one
+        ``(3,)`` ω), at state ``z`` [m/s]: the quasi-steady element
+        (:func:`~wingbeat.aero.passive.strip_loads`) at the normal velocity ``u_z − λ₀``."""
+        omega_S = jnp.broadcast_to(omega_S, (self.r.shape[0], 3))
+        return strip_loads(self, omega_S, self.induced_velocity(omega_S, z))
+
     def loads_from_omega(self, omega_W, z):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each (3,), at
         angular velocity ``omega_W`` [rad/s] and state ``z`` [m/s]."""
-        u_y, u_z, lam = self._strips(omega_W, z)
-        u_ze = u_z - 0.5 * lam @ self.b_vec
-        u2 = u_y**2 + u_ze**2
-        safe = u2 > 1e-60
-        alpha = jnp.where(safe, jnp.arctan2(jnp.where(safe, jnp.abs(u_ze), 1.0),
-                                            jnp.where(safe, jnp.abs(u_y), 0.0)), 0.0)  # fmt: skip
-        q = 0.5 * self.rho * u2 * self.c * self.w
-        dfz = -jnp.sign(u_ze) * q * self.coefficients.normal(alpha)
-        dfy = jnp.sign(u_y) * q * self.coefficients.tangential(alpha)
-        y_cp = self.le + self.center_of_pressure(alpha) * self.c
-        dfz_rd, mx_rd = rotational_damping_strips(self, omega_W[0])
-        f_y = jnp.sum(dfy)
-        f_z = jnp.sum(dfz) + jnp.sum(dfz_rd)
-        m_x = jnp.sum(y_cp * dfz) + jnp.sum(mx_rd)
-        m_y = -jnp.sum(self.r * (dfz + dfz_rd))
-        m_z = jnp.sum(self.r * dfy)
-        return jnp.stack([0.0 * f_y, f_y, f_z]), jnp.stack([m_x, m_y, m_z])
+        f, m = self.strip_loads(omega_W, z)
+        return jnp.sum(f, axis=0), jnp.sum(m, axis=0)
 
     def state_rate_from_omega(self, omega_W, z):
-        """``μ̇ = −(U/b) λ`` [m/s²], flat like ``z``, with U = rΩ the strip's speed."""
+        """``μ̇ = −(U/b) λ`` [m/s²], flat like ``z``, with U = rΩ the strip's speed;
+        ``omega_W`` (3,), or (n, 3) one per strip."""
         u_y, u_z, lam = self._strips(omega_W, z)
         u2 = u_y**2 + u_z**2
         safe = u2 > 1e-60  # at rest the states hold (a finite gradient there too)

@@ -59,6 +59,12 @@ _PETERS_NOTE = (
     "spring recalibrated to 45° with the inflow the thrust is 37-49 % higher (docs/models.md §38)"
 )
 
+_FLEXIBLE_NOTE = (
+    "[studies.flexible_wing]: the same wing, root spring (calibrated on the rigid wing) and "
+    "stroke, the sheet twisting about its 1 mm carbon leading-edge rod (St-Venant torsion, "
+    "GJ assumed from G = 4.4 GPa; no bending, no camber; docs/models.md §39)"
+)
+
 
 def comparison(run) -> list[Row]:
     """Thesis-vs-wingbeat rows for every number the thesis states (and the calibration)."""
@@ -129,13 +135,26 @@ def comparison(run) -> list[Row]:
                             "gf", *within(v, PAPER["thrust_gf_11p4hz_computed"], rel=0.25),
                             _PETERS_NOTE + "; judged against the thesis's computed 17.54, the "
                             "model with the same inflow"))  # fmt: skip
-    for combo in ("quasi-steady", "Peters inflow"):
-        rows.append(Row(f"thrust, flexible wing + {combo} (24 Hz; 11.4 Hz)",
-                        "6.0; 17.54 (thesis, flexible + Peters)", "not modelled", "gf",
-                        NOT_COMPARABLE,
-                        note="the wing beam (wingbeat.structures.beam) passes its closed forms "
-                        "but is not yet a wing of the vehicle's dynamics: the rigid wing's "
-                        "calibrated root spring stands for its twist"))  # fmt: skip
+    flexible = s.get("flexible_wing")
+    if flexible is not None:
+        for inflow, combo in (("quasi-steady", "quasi-steady"), ("peters", "Peters inflow")):
+            ft = flexible.get(inflow, {}).get("trials", {})
+            for trial, label, ref, paper, judged in (
+                ("design", "24 Hz, ±82°, 70 mm wing",
+                 "6.0 (thesis: flexible wing + Peters); 6.4 (3-D FSI)",
+                 PAPER["thrust_gf_24hz_thesis"], "the thesis's 6.0"),
+                ("test_wing", "11.4 Hz, ±82°, 125 mm test wing",
+                 "17.54 (thesis: flexible wing + Peters); 18.84 (measured)",
+                 PAPER["thrust_gf_11p4hz_computed"], "the thesis's computed 17.54"),
+            ):  # fmt: skip
+                if trial not in ft:
+                    continue
+                v = ft[trial]["thrust_gf"] or float("nan")
+                tip = ft[trial]["tip_twist_amplitude_deg"]
+                rows.append(Row(f"thrust at {label}: twisting wing + {combo}", ref, f"{v:.2f}",
+                                "gf", *within(v, paper, rel=0.25),
+                                _FLEXIBLE_NOTE + f"; tip twist ±{tip:.1f}° about the root; "
+                                f"judged against {judged}"))  # fmt: skip
     cm = s.get("control_moment_mN_mm")
     if cm is not None:
         for name in ("roll", "yaw", "pitch"):

@@ -43,6 +43,7 @@ __all__ = [
     "Variant",
     "passive_comparison_design",
     "unsteady_inflow_design",
+    "flexible_wing_design",
     "VehicleDesign",
     "build_system",
     "crank_drive",
@@ -241,6 +242,11 @@ def build_system(design: VehicleDesign) -> FlappingSystem:
                 "air inertia)", "false",
             )  # fmt: skip
         return prescribed_stroke_system(design)
+    if getattr(wings_t, "twist", None) is not None:
+        raise DesignError("wings.twist", "present",
+                          "twisting wings are modelled on a prescribed stroke only",
+                          'drive.type = "prescribed-stroke" with a tec-linkage, or remove '
+                          "[wings.twist]")  # fmt: skip
     rot = wings_t.rotation
     if getattr(tr_t, "drives_rotation", False) != getattr(rot, "driven", False):
         if getattr(rot, "driven", False):
@@ -333,6 +339,13 @@ def prescribed_stroke_system(design: VehicleDesign):
         stroke = drive_t.build()
     pitch = PitchServos(servo=servo, linkage=linkage, command=jnp.asarray(commands),
                         arm=tr_t.arm_name)  # fmt: skip
+    if getattr(wings_t, "twist", None) is not None:
+        from wingbeat.dynamics.twisting_wing import TwistingStrokeSystem
+
+        with under("wings.twist"):
+            twists = tuple(wings_t.twist_model(w, np.asarray(w.aero.r)) for w in wings)
+        return TwistingStrokeSystem(stroke=stroke, wings=tuple(wings), pitch=pitch,
+                                    twists=twists)  # fmt: skip
     return PrescribedStrokeSystem(stroke=stroke, wings=tuple(wings), pitch=pitch)
 
 
@@ -408,6 +421,13 @@ def _check_studies(
         "a tec-linkage transmission with quasi-steady passive-rotation aerodynamics "
         '(inflow = "quasi-steady") on rectangular-plate wings',
     )
+    needs["flexible_wing"] = (
+        needs["unsteady_inflow"][0],
+        "a tec-linkage transmission with quasi-steady passive-rotation aerodynamics "
+        "on rigid rectangular-plate wings (no [wings.twist])",
+    )
+    if getattr(d.wings, "twist", None) is not None:
+        needs["flexible_wing"] = (False, needs["flexible_wing"][1])
     mfi = d.transmission.type == "mfi-thorax"
     for name in st.MFI:
         needs[name] = (mfi, "an mfi-thorax transmission (the MFI thorax's spars)")
@@ -528,6 +548,25 @@ def unsteady_inflow_design(design: VehicleDesign) -> VehicleDesign:
     aero = design.aerodynamics.model_copy(update={"inflow": "peters", "strips": st.strips,
                                                   "inflow_states": st.inflow_states})  # fmt: skip
     return design.model_copy(update={"aerodynamics": aero, "studies": Studies()})
+
+
+def flexible_wing_design(design: VehicleDesign, inflow: str) -> VehicleDesign:
+    """The design with its wings twisting as ``[studies.flexible_wing]`` asks, with
+    ``inflow`` ``"quasi-steady"`` or ``"peters"`` (the strips and states of
+    ``[studies.unsteady_inflow]``, or its defaults), and no studies."""
+    from wingbeat.design.components.studies import UnsteadyInflowStudy
+    from wingbeat.design.components.wings import WingTwistTable
+
+    st = design.studies
+    twist = WingTwistTable(elements=st.flexible_wing.elements,
+                           torsional_rigidity=f"{st.flexible_wing.torsional_rigidity!r} N*m**2")  # fmt: skip
+    wings = design.wings.model_copy(update={"twist": twist})
+    aero = design.aerodynamics
+    if inflow == "peters":
+        u = st.unsteady_inflow or UnsteadyInflowStudy()
+        aero = aero.model_copy(update={"inflow": "peters", "strips": u.strips,
+                                       "inflow_states": u.inflow_states})  # fmt: skip
+    return design.model_copy(update={"wings": wings, "aerodynamics": aero, "studies": Studies()})
 
 
 def passive_comparison_design(design: VehicleDesign) -> VehicleDesign:

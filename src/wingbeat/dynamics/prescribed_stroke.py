@@ -200,9 +200,14 @@ class PrescribedStrokeSystem(eqx.Module):
         n = self.n_wings
         return y[:n], y[n : 2 * n], y[2 * n : 3 * n], y[3 * n : 4 * n]
 
+    @property
+    def _aero_start(self) -> int:
+        """Index of the first aerodynamic state (after the coordinates and their rates)."""
+        return 4 * self.n_wings
+
     def _aero_split(self, y):
         """Each wing's internal aerodynamic states (None for a model without)."""
-        out, start = [], 4 * self.n_wings
+        out, start = [], self._aero_start
         for w in self.wings:
             k = aero_states(w.aero)
             out.append(y[start : start + k] if k else None)

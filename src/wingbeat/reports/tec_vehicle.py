@@ -23,7 +23,15 @@ from wingbeat.studies.tec_vehicle import (
     TECRun,
 )
 
-__all__ = ["datasets", "figures", "frequency_key", "model_label", "summary", "unsteady_label"]
+__all__ = [
+    "datasets",
+    "figures",
+    "flexible_label",
+    "frequency_key",
+    "model_label",
+    "summary",
+    "unsteady_label",
+]
 
 GF = 1e3 / G0  # N -> gf
 MN_MM = 1e6  # N m -> mN mm
@@ -46,6 +54,21 @@ def unsteady_label(r: TECRun) -> str:
     return (
         f"the same rigid wing and root spring, blade element on {a.strips} strips with "
         f"Peters' finite-state inflow ({n} states per strip, docs/models.md section 38)"
+    )
+
+
+def flexible_label(r: TECRun, inflow: str) -> str:
+    """One line naming the model of a ``[studies.flexible_wing]`` cycle (``inflow``
+    ``"quasi-steady"`` or ``"peters"``)."""
+    d = next(v for (_, i), v in r.flexible_designs.items() if i == inflow).design
+    tw = d.wings.twist
+    air = (f"quasi-steady blade element on {max(8, 2 * tw.elements)} strips"
+           if inflow == "quasi-steady" else
+           f"blade element on {d.aerodynamics.strips} strips with Peters' inflow")  # fmt: skip
+    return (
+        f"wing twisting about its leading edge ({tw.elements} torsion elements, GJ "
+        f"{tw.torsional_rigidity * 1e3:.3g} mN·m²) on the same root spring, {air} "
+        "(docs/models.md section 39)"
     )
 
 
@@ -149,6 +172,16 @@ def summary(r: TECRun) -> dict:
             blocks[name] = {"frequency_hz": d.drive.frequency, "span_mm": _f(d.wings.span * 1e3, 3),
                             **_cycle_summary(c)}  # fmt: skip
         out["unsteady_inflow"] = {"model": unsteady_label(r), "trials": blocks}
+    if r.flexible is not None:
+        blocks = {}
+        for (name, inflow), c in r.flexible.items():
+            d = r.flexible_designs[name, inflow].design
+            amp = (c.outputs["tip_twist"].max(axis=0) - c.outputs["tip_twist"].min(axis=0)) / 2
+            blocks.setdefault(inflow, {})[name] = {
+                "frequency_hz": d.drive.frequency, "span_mm": _f(d.wings.span * 1e3, 3),
+                **_cycle_summary(c), "tip_twist_amplitude_deg": _f(np.degrees(amp.mean()), 3)}  # fmt: skip
+        out["flexible_wing"] = {inflow: {"model": flexible_label(r, inflow), "trials": b}
+                                for inflow, b in blocks.items()}  # fmt: skip
     return out
 
 
@@ -243,6 +276,17 @@ def datasets(r: TECRun) -> dict[str, xr.Dataset]:
                     "inflow_states": d.aerodynamics.inflow_states or 8,
                 },  # fmt: skip
             )
+    if r.flexible is not None:
+        for (name, inflow), c in r.flexible.items():
+            d = r.flexible_designs[name, inflow].design
+            ds = _cycle_dataset(c, {**base, "model": flexible_label(r, inflow), "trial": name,
+                                    **_inputs(d), "inflow": inflow,
+                                    "twist_elements": d.wings.twist.elements,
+                                    "torsional_rigidity_N_m2": d.wings.twist.torsional_rigidity})  # fmt: skip
+            ds["tip_twist"] = (("time", "wing"), c.outputs["tip_twist"],
+                               {"units": "rad", "relative_to": "the root's pitch"})  # fmt: skip
+            tag = "qs" if inflow == "quasi-steady" else inflow
+            out[f"flexible_cycle_{tag}_{name}"] = ds
     if r.optimum is not None:
         out["tec_linkage"] = r.optimum.to_xarray().assign_attrs(base)
         out["tec_grid"] = r.grid.to_xarray().assign_attrs(base)
@@ -296,6 +340,11 @@ def _fig_thrust(r: TECRun):
             ax.plot(_phase(u), fz.display(u.force_B[:, :, 2].sum(axis=1)), "--", color=color,
                     label=f"{name.replace('_', ' ')}, Peters inflow: cycle mean "
                     f"{thrust.display(u.thrust):.2f} {thrust.unit}")  # fmt: skip
+        f = (r.flexible or {}).get((name, "peters"))
+        if f is not None:
+            ax.plot(_phase(f), fz.display(f.force_B[:, :, 2].sum(axis=1)), "-.", color=color,
+                    label=f"{name.replace('_', ' ')}, twisting wing + Peters: cycle mean "
+                    f"{thrust.display(f.thrust):.2f} {thrust.unit}")  # fmt: skip
     ax.axhline(0, color="0.6", lw=0.6, zorder=1)
     ax.set_xlabel(quantity("cycle_phase").label)
     ax.set_ylabel(fz.label)
@@ -305,8 +354,11 @@ def _fig_thrust(r: TECRun):
         if r.unsteady
         else "quasi-steady aerodynamics"
     )
-    ax.set_title(f"Vertical force over one steady cycle (rigid wing on a root spring, {what})",
-                 loc="left")  # fmt: skip
+    wing = "rigid wing on a root spring"
+    if r.flexible:
+        wing = "wing on a root spring: rigid with"
+        what += "; twisting with Peters dash-dotted"
+    ax.set_title(f"Vertical force over one steady cycle ({wing} {what})", loc="left")
     return fig
 
 

@@ -528,6 +528,12 @@ def prepare_sensitivities(
 
     keys = tuple(keys)
     resolved = validate(data, source)
+    if getattr(resolved.design.wings, "twist", None) is not None:
+        raise DesignError(
+            "wings.twist", "present",
+            "the twisting wing is built from numbers, so its build cannot be differentiated "
+            "with respect to design keys", "remove [wings.twist] to compute sensitivities",
+        )  # fmt: skip
     available = sensitivity_metrics(resolved)
     names = tuple(metrics) or tuple(m for m in available if m != FLOQUET)
     for m in names:

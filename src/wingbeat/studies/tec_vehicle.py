@@ -10,6 +10,9 @@ whose transmission is a ``tec-linkage``:
 - ``[studies.control_moments]``: cycle-mean moments about the centre of mass per input;
 - ``[studies.unsteady_inflow]``: each trial's steady cycle again with Peters' inflow on
   its blade-element strips (:func:`~wingbeat.design.vehicle.unsteady_inflow_design`).
+- ``[studies.flexible_wing]``: each trial's steady cycle with the wing twisting along its
+  span (:mod:`wingbeat.dynamics.twisting_wing`), quasi-steady and with Peters' inflow
+  (:func:`~wingbeat.design.vehicle.flexible_wing_design`).
 
 Every quasi-steady steady state shares one compiled solve (the systems differ only in
 numbers); the Peters systems share a second one.
@@ -26,7 +29,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from wingbeat.analysis.periodic import PeriodicSolution, arrays_as_leaves
-from wingbeat.design.vehicle import ResolvedVehicle, resolve, unsteady_inflow_design
+from wingbeat.design.vehicle import (
+    ResolvedVehicle,
+    flexible_wing_design,
+    resolve,
+    unsteady_inflow_design,
+)
 from wingbeat.studies.steady import solve
 
 __all__ = [
@@ -236,6 +244,11 @@ class TECRun:
         ``[studies.unsteady_inflow]``: each trial with Peters' inflow (same twist commands).
     unsteady_designs : dict name -> ResolvedVehicle, or None
         What each of those was computed for.
+    flexible : dict (trial, inflow) -> SteadyCycle, or None
+        ``[studies.flexible_wing]``: each trial with twisting wings, ``inflow`` one of
+        ``"quasi-steady"``, ``"peters"``.
+    flexible_designs : dict (trial, inflow) -> ResolvedVehicle, or None
+        What each of those was computed for.
     """
 
     resolved: ResolvedVehicle
@@ -249,6 +262,8 @@ class TECRun:
     moments: ControlMoments | None
     unsteady: dict | None = None
     unsteady_designs: dict | None = None
+    flexible: dict | None = None
+    flexible_designs: dict | None = None
 
     @property
     def success(self) -> bool:
@@ -262,6 +277,8 @@ class TECRun:
             ok = ok and self.moments.success
         if self.unsteady is not None:
             ok = ok and all(c.success for c in self.unsteady.values())
+        if self.flexible is not None:
+            ok = ok and all(c.success for c in self.flexible.values())
         return ok
 
 
@@ -270,6 +287,10 @@ def _cycle_signals(system, ts, ys):
     outs = jax.vmap(system.outputs)(ts, ys)
     loads = jax.vmap(system.body_loads)(ts, ys)
     return outs, loads["force_B"], loads["torque_B"]
+
+
+#: The aerodynamics of ``[studies.flexible_wing]``'s two cycles per trial.
+FLEXIBLE_MODELS = ("quasi-steady", "peters")
 
 
 def shoulders(spacing: float, height: float) -> np.ndarray:
@@ -403,8 +424,17 @@ def run_tec_vehicle(resolved: ResolvedVehicle, progress=None) -> TECRun:
             ru = resolve(unsteady_inflow_design(r.design), r.source)
             unsteady[name] = steady_cycle(ru.system, ru.design.solver, arms)
             unsteady_designs[name] = ru
+    flexible = flexible_designs = None
+    if st.flexible_wing is not None:
+        flexible, flexible_designs = {}, {}
+        for name, _, r in trial_designs(resolved):
+            for inflow in FLEXIBLE_MODELS:
+                say(f"steady cycle of the twisting wing, {inflow}, {name}")
+                rf = resolve(flexible_wing_design(r.design, inflow), r.source)
+                flexible[name, inflow] = steady_cycle(rf.system, rf.design.solver, arms)
+                flexible_designs[name, inflow] = rf
     return TECRun(resolved, trials, labels, designs, optimum, grid, fp_map, free, moments,
-                  unsteady, unsteady_designs)  # fmt: skip
+                  unsteady, unsteady_designs, flexible, flexible_designs)  # fmt: skip
 
 
 def calibrate_root_stiffness(resolved: ResolvedVehicle, target_aoa: float, k0: float,

@@ -29,7 +29,7 @@ from pydantic import Field, field_validator, model_validator
 
 from wingbeat.aero.coefficients import COEFFICIENT_MODELS
 from wingbeat.aero.correlated import CorrelatedStrokeAero, RotationCorrelation, StrokePlaneAero
-from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero
+from wingbeat.aero.passive import LinearCenterOfPressure, LumpedPassiveAero, StripPassiveAero
 from wingbeat.aero.peters import DEFAULT_INFLOW_STATES
 from wingbeat.aero.quasi_steady import RectangularWingAero, StripWingAero
 from wingbeat.aero.unsteady import PetersPassiveAero, PetersStripWingAero
@@ -196,6 +196,12 @@ class PassiveRotationTable(Strict):
                 inflow_states=(self.inflow_states if self.inflow_states is not None
                                else DEFAULT_INFLOW_STATES),
                 added_mass=_air(self, wings),
+            )  # fmt: skip
+        if getattr(wings, "twist", None) is not None:  # a twisting wing needs its strips
+            return StripPassiveAero(  # ≥ 2 Gauss strips per twist element's length
+                wings.planform(), n_span=max(8, 2 * wings.twist.elements), coefficients=COEFFICIENT_MODELS[self.coefficients](),
+                center_of_pressure=LinearCenterOfPressure(self.cop_slope, self.cop_offset),
+                rotational_damping=self.rotational_damping, rho=self.air_density,
             )  # fmt: skip
         if wings.type == "rectangular-plate":
             integrals = wings.aero_integrals()

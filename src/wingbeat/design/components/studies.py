@@ -145,6 +145,19 @@ class UnsteadyInflowStudy(Strict):
     inflow_states: InflowStates = None
 
 
+class FlexibleWingStudy(Strict):
+    """``[studies.flexible_wing]``: the steady cycle of the design and of each
+    ``[variants.*]`` again with the wing twisting along its span (``[wings.twist]`` with
+    ``elements`` and ``torsional_rigidity``, :mod:`wingbeat.dynamics.twisting_wing`), once
+    with the quasi-steady blade element and once with Peters' inflow (the strips and states
+    of ``[studies.unsteady_inflow]`` if present, else its defaults) — the same root spring
+    and stroke — so the thrust of all four model combinations is reported."""
+
+    elements: int = Field(default=4, ge=1, le=16)
+    torsional_rigidity: Quantity("torsional_rigidity", gt=0)
+    rationale: str | None = None
+
+
 def _twist_pair(pair: list[float]) -> list[float]:
     if len(pair) != 2 or not all(-1.0 <= v <= 1.0 for v in pair):
         raise ValueError("must be [left, right]: two multipliers of twist, each in [-1, 1]")
@@ -471,6 +484,7 @@ class Studies(Strict):
     free_play: FreePlayStudy | None = None
     control_moments: ControlMomentStudy | None = None
     unsteady_inflow: UnsteadyInflowStudy | None = None
+    flexible_wing: FlexibleWingStudy | None = None
     two_stage: TwoStageStudy | None = None
     flexures: FlexureStudy | None = None
     thorax_modes: ThoraxModeStudy | None = None
@@ -482,7 +496,7 @@ class Studies(Strict):
     stroke_control: StrokeControlStudy | None = None
 
     TEC: ClassVar[tuple[str, ...]] = ("tec_linkage", "free_play", "control_moments",
-                                      "unsteady_inflow")  # fmt: skip
+                                      "unsteady_inflow", "flexible_wing")  # fmt: skip
     """The studies of a prescribed-stroke vehicle on a TEC linkage."""
 
     MFI: ClassVar[tuple[str, ...]] = (

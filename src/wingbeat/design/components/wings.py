@@ -222,11 +222,49 @@ class RectangularPlateGeometry(Strict):
         return _wing(inertia, mass, center, self.rotation, aero)
 
 
+class WingTwistTable(Strict):
+    """``[wings.twist]``: the sheet twists about its leading-edge hinge line along the span
+    (St-Venant torsion of the leading-edge rod, ``elements`` equal linear elements,
+    torsional rigidity GJ), on a prescribed stroke
+    (:mod:`wingbeat.dynamics.twisting_wing`). Absent: a rigid wing."""
+
+    elements: int = Field(default=4, ge=1, le=16)
+    torsional_rigidity: Quantity("torsional_rigidity", gt=0)
+    rationale: str | None = None
+
+
 class RectangularPlateTable(RectangularPlateGeometry):
     """``[wings] type = "rectangular-plate"``: both wings this sheet (mirrored), rotating
-    as ``[wings.rotation]`` says."""
+    as ``[wings.rotation]`` says; ``[wings.twist]`` makes it twist along the span."""
 
     rotation: Rotation
+    twist: WingTwistTable | None = None
+
+    def twist_model(self, wing, aero_radii, key: str = "wings"):
+        """The :class:`~wingbeat.dynamics.twisting_wing.WingTwist` of ``[wings.twist]``
+        for the rigid ``wing`` whose aerodynamic strips lie at ``aero_radii`` [m]."""
+        from wingbeat.dynamics.twisting_wing import WingTwist
+
+        if self.rotation.type != "passive":
+            raise DesignError(f"{key}.twist", "present",
+                              "twists a wing that pitches on its root spring",
+                              'wings.rotation.type = "passive", or remove [wings.twist]')  # fmt: skip
+        nodes = np.linspace(0.0, 1.0, self.twist.elements + 1) * self.span + self.root_offset
+        radii = np.asarray(aero_radii, dtype=float)
+        empty = [j + 1 for j in range(self.twist.elements)
+                 if not np.any((radii >= nodes[j]) & (radii <= nodes[j + 1]))]  # fmt: skip
+        if empty:
+            raise DesignError(
+                "aerodynamics.strips", len(radii),
+                f"leaves twist element(s) {empty} of {self.twist.elements} without a strip, so "
+                "the air would neither load nor damp their nodes",
+                f"at least {2 * self.twist.elements} strips, or fewer wings.twist.elements",
+            )  # fmt: skip
+        density = self.mass / (self.span * self.chord) if self.mass is not None else None
+        return WingTwist.from_plate(
+            wing, self.planform(), density if density is not None else self.density(key),
+            self.thickness, self.twist.elements, self.twist.torsional_rigidity, aero_radii,
+        )  # fmt: skip
 
     def sides(self, key: str = "wings") -> tuple:
         """``((left table, its key), (right table, its key))``: this wing on both sides."""
