@@ -422,12 +422,10 @@ def _check_studies(
         '(inflow = "quasi-steady") on rectangular-plate wings',
     )
     needs["flexible_wing"] = (
-        needs["unsteady_inflow"][0],
+        needs["unsteady_inflow"][0] and getattr(d.wings, "twist", None) is None,
         "a tec-linkage transmission with quasi-steady passive-rotation aerodynamics "
         "on rigid rectangular-plate wings (no [wings.twist])",
     )
-    if getattr(d.wings, "twist", None) is not None:
-        needs["flexible_wing"] = (False, needs["flexible_wing"][1])
     mfi = d.transmission.type == "mfi-thorax"
     for name in st.MFI:
         needs[name] = (mfi, "an mfi-thorax transmission (the MFI thorax's spars)")
@@ -558,8 +556,7 @@ def flexible_wing_design(design: VehicleDesign, inflow: str) -> VehicleDesign:
     from wingbeat.design.components.wings import WingTwistTable
 
     st = design.studies
-    twist = WingTwistTable(elements=st.flexible_wing.elements,
-                           torsional_rigidity=f"{st.flexible_wing.torsional_rigidity!r} N*m**2")  # fmt: skip
+    twist = WingTwistTable.model_construct(**st.flexible_wing.model_dump())  # validated there
     wings = design.wings.model_copy(update={"twist": twist})
     aero = design.aerodynamics
     if inflow == "peters":

@@ -287,17 +287,19 @@ class PrescribedStrokeSystem(eqx.Module):
         a, ad = self.wing_angles(t, y)
         _, _, phidd = self.stroke.angle(t)
         _, m_W = self.aero_loads(t, y)
-        m_root, _, g = self.root_moments(y)
-        _, theta, _, thetad = self._split(y)
-        s = self.pitch.servo
-        psidd, thetadd = [], []
+        m_root, _, _ = self.root_moments(y)
+        psidd = []
         for i, wing in enumerate(self.wings):
             J = angular_velocity_jacobian(a[i, 0], a[i, 1])
             q_psi = m_W[i] @ J[:, 1] + m_root[i]
             psidd.append(self._pitch_acceleration(wing, a[i], ad[i], phidd, q_psi))
-            tau = s.motor_torque(self.pitch.command[i], theta[i], thetad[i])
-            thetadd.append((tau - g[i] * m_root[i]) / s.output_inertia)
-        return jnp.stack(psidd), jnp.stack(thetadd)
+        return jnp.stack(psidd), self.servo_accelerations(y)
+
+    def servo_accelerations(self, y):
+        """``θ̈`` [rad/s²], (n_wings,): each servo's motor torque less the wing's reaction
+        through the linkage, over the servo's output inertia."""
+        m_root, _, g = self.root_moments(y)
+        return (self.servo_torques(y) - g * m_root) / self.pitch.servo.output_inertia
 
     def vector_field(self, t, y, args=None):
         """``ẏ`` for state ``y``; diffrax signature."""

@@ -315,9 +315,7 @@ class TwistingStrokeSystem(PrescribedStrokeSystem):
 
     def _generalized_aero(self, t, y):
         """Per wing: the air's generalized force on q (m + 1,) and on the stroke [N m]."""
-        phi, _, _ = self.stroke.angle(t)
         out = []
-        del phi
         for tw, (psi_k, _, _, m) in zip(self.twists, self.strip_loads(t, y), strict=True):
             # ∂ω_k/∂ψ̇_k = x_W and ∂ω_k/∂φ̇ = (0, −cos ψ_k, sin ψ_k)
             m_psi = m[:, 0]
@@ -329,10 +327,9 @@ class TwistingStrokeSystem(PrescribedStrokeSystem):
     # -- equations of motion ------------------------------------------------------------------
     def _wing_accelerations(self, t, y):
         """Each wing's q̈ (m + 1,) [rad/s²]."""
-        phi, phid, phidd = self.stroke.angle(t)
+        _, phid, phidd = self.stroke.angle(t)
         m_root, _, _ = self.root_moments(y)
         out = []
-        del phi
         for i, (tw, (q, _), (q_air, _)) in enumerate(
             zip(self.twists, self._wing_coordinates(y), self._generalized_aero(t, y), strict=True)
         ):
@@ -344,21 +341,14 @@ class TwistingStrokeSystem(PrescribedStrokeSystem):
     def accelerations(self, t, y):
         """``(ψ̈, θ̈)`` [rad/s²], each (n_wings,) (the twists' in :meth:`vector_field`)."""
         qdd = self._wing_accelerations(t, y)
-        return jnp.stack([a[0] for a in qdd]), self._servo_accelerations(y)
-
-    def _servo_accelerations(self, y):
-        m_root, _, g = self.root_moments(y)
-        _, theta, _, thetad = self._split(y)
-        s = self.pitch.servo
-        tau = jax.vmap(s.motor_torque)(self.pitch.command, theta, thetad)
-        return (tau - g * m_root) / s.output_inertia
+        return jnp.stack([a[0] for a in qdd]), self.servo_accelerations(y)
 
     def vector_field(self, t, y, args=None):
         """``ẏ`` for state ``y``; diffrax signature."""
         nq = self._n_q
         qdd = self._wing_accelerations(t, y)
         rates = y[nq : 2 * nq]
-        acc = [jnp.stack([a[0] for a in qdd]), self._servo_accelerations(y)]
+        acc = [jnp.stack([a[0] for a in qdd]), self.servo_accelerations(y)]
         acc += [a[1:] for a in qdd]
         zd = []
         if self.n_aero_states:

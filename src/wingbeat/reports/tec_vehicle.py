@@ -60,11 +60,10 @@ def unsteady_label(r: TECRun) -> str:
 def flexible_label(r: TECRun, inflow: str) -> str:
     """One line naming the model of a ``[studies.flexible_wing]`` cycle (``inflow``
     ``"quasi-steady"`` or ``"peters"``)."""
-    d = next(v for (_, i), v in r.flexible_designs.items() if i == inflow).design
-    tw = d.wings.twist
-    air = (f"quasi-steady blade element on {max(8, 2 * tw.elements)} strips"
-           if inflow == "quasi-steady" else
-           f"blade element on {d.aerodynamics.strips} strips with Peters' inflow")  # fmt: skip
+    rv = next(v for (_, i), v in r.flexible_designs.items() if i == inflow)
+    tw, strips = rv.design.wings.twist, rv.system.wings[0].aero.r.shape[0]
+    air = (f"quasi-steady blade element on {strips} strips" if inflow == "quasi-steady"
+           else f"blade element on {strips} strips with Peters' inflow")  # fmt: skip
     return (
         f"wing twisting about its leading edge ({tw.elements} torsion elements, GJ "
         f"{tw.torsional_rigidity * 1e3:.3g} mN·m²) on the same root spring, {air} "

@@ -199,7 +199,8 @@ class PassiveRotationTable(Strict):
             )  # fmt: skip
         if getattr(wings, "twist", None) is not None:  # a twisting wing needs its strips
             return StripPassiveAero(  # ≥ 2 Gauss strips per twist element's length
-                wings.planform(), n_span=max(8, 2 * wings.twist.elements), coefficients=COEFFICIENT_MODELS[self.coefficients](),
+                wings.planform(), n_span=max(8, 2 * wings.twist.elements),
+                coefficients=COEFFICIENT_MODELS[self.coefficients](),
                 center_of_pressure=LinearCenterOfPressure(self.cop_slope, self.cop_offset),
                 rotational_damping=self.rotational_damping, rho=self.air_density,
             )  # fmt: skip

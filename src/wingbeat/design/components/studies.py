@@ -16,7 +16,7 @@ from typing import Annotated, ClassVar
 from pydantic import AfterValidator, Field, model_validator
 
 from wingbeat.design.components import AERODYNAMICS, one_of
-from wingbeat.design.components.wings import Rotation
+from wingbeat.design.components.wings import Rotation, WingTwistTable
 from wingbeat.design.fields import FiniteFloat, InflowStates, PositiveFloat, Quantity, Strict
 
 
@@ -145,17 +145,14 @@ class UnsteadyInflowStudy(Strict):
     inflow_states: InflowStates = None
 
 
-class FlexibleWingStudy(Strict):
+class FlexibleWingStudy(WingTwistTable):
     """``[studies.flexible_wing]``: the steady cycle of the design and of each
     ``[variants.*]`` again with the wing twisting along its span (``[wings.twist]`` with
     ``elements`` and ``torsional_rigidity``, :mod:`wingbeat.dynamics.twisting_wing`), once
     with the quasi-steady blade element and once with Peters' inflow (the strips and states
     of ``[studies.unsteady_inflow]`` if present, else its defaults) — the same root spring
-    and stroke — so the thrust of all four model combinations is reported."""
-
-    elements: int = Field(default=4, ge=1, le=16)
-    torsional_rigidity: Quantity("torsional_rigidity", gt=0)
-    rationale: str | None = None
+    and stroke — so the thrust of all four model combinations is reported. Its keys are
+    ``[wings.twist]``'s."""
 
 
 def _twist_pair(pair: list[float]) -> list[float]:

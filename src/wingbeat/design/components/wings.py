@@ -249,8 +249,13 @@ class RectangularPlateTable(RectangularPlateGeometry):
             raise DesignError(f"{key}.twist", "present",
                               "twists a wing that pitches on its root spring",
                               'wings.rotation.type = "passive", or remove [wings.twist]')  # fmt: skip
-        nodes = np.linspace(0.0, 1.0, self.twist.elements + 1) * self.span + self.root_offset
-        radii = np.asarray(aero_radii, dtype=float)
+        density = self.mass / (self.span * self.chord) if self.mass is not None else None
+        tw = WingTwist.from_plate(
+            wing, self.planform(), density if density is not None else self.density(key),
+            self.thickness, self.twist.elements, self.twist.torsional_rigidity, aero_radii,
+        )  # fmt: skip
+        # an element without a strip leaves its nodes without the air's load and damping
+        nodes, radii = np.asarray(tw.nodes), np.asarray(aero_radii, dtype=float)
         empty = [j + 1 for j in range(self.twist.elements)
                  if not np.any((radii >= nodes[j]) & (radii <= nodes[j + 1]))]  # fmt: skip
         if empty:
@@ -260,11 +265,7 @@ class RectangularPlateTable(RectangularPlateGeometry):
                 "the air would neither load nor damp their nodes",
                 f"at least {2 * self.twist.elements} strips, or fewer wings.twist.elements",
             )  # fmt: skip
-        density = self.mass / (self.span * self.chord) if self.mass is not None else None
-        return WingTwist.from_plate(
-            wing, self.planform(), density if density is not None else self.density(key),
-            self.thickness, self.twist.elements, self.twist.torsional_rigidity, aero_radii,
-        )  # fmt: skip
+        return tw
 
     def sides(self, key: str = "wings") -> tuple:
         """``((left table, its key), (right table, its key))``: this wing on both sides."""
