@@ -62,9 +62,6 @@ import numbers
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-import scipy.integrate
-import scipy.linalg
-from scipy.special import hankel2
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.aero.quasi_steady import RHO_AIR
@@ -191,6 +188,8 @@ def lift_deficiency(k, n_states: int = DEFAULT_INFLOW_STATES) -> np.ndarray:
 def theodorsen(k) -> np.ndarray:
     """Theodorsen's lift-deficiency function C(k) = H₁⁽²⁾(k)/(H₁⁽²⁾(k) + iH₀⁽²⁾(k))
     (complex, dimensionless) at reduced frequencies ``k`` = ωb/U > 0 (dimensionless)."""
+    from scipy.special import hankel2  # scipy is imported where it is used (not at import)
+
     k = np.asarray(k, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         h1, h0 = hankel2(1, k), hankel2(0, k)
@@ -215,6 +214,8 @@ def error_table(n_values=range(1, 21), band=K_BAND, points: int = K_POINTS) -> d
 def _spectral_abscissa(A: np.ndarray) -> float:
     """Largest real part of the eigenvalues of −A⁻¹ (those of −(U/b)A⁻¹ in units of U/b),
     from the pencil (−I, A) so that A is not inverted; +inf if A is singular."""
+    import scipy.linalg
+
     ev = scipy.linalg.eigvals(-np.eye(A.shape[0]), A)
     return float(np.max(np.where(np.isfinite(ev), ev.real, np.inf)))
 
@@ -241,6 +242,8 @@ def wagner_finite_state(s, n_states: int = DEFAULT_INFLOW_STATES) -> np.ndarray:
     Ainv = np.linalg.inv(co.A)
     lam0 = Ainv @ co.c
     s = np.asarray(s, dtype=float)
+    import scipy.linalg
+
     E = scipy.linalg.expm(-Ainv[None] * s.reshape(-1)[:, None, None])
     return (1.0 - 0.5 * (E @ lam0) @ co.b).reshape(s.shape)
 
@@ -248,6 +251,8 @@ def wagner_finite_state(s, n_states: int = DEFAULT_INFLOW_STATES) -> np.ndarray:
 def _G_over_k(k: float) -> float:
     if k <= 0.0:  # QUADPACK never samples the end point; this only guards it
         return 0.0
+    from scipy.special import hankel2
+
     h1, h0 = hankel2(1, k), hankel2(0, k)
     return (h1 / (h1 + 1j * h0)).imag / k
 
@@ -262,6 +267,8 @@ def wagner_exact(s) -> np.ndarray:
     Evaluated by scipy's QUADPACK: a weighted-cosine rule (QAWO) on (0, 1], where G/k has
     its integrable log singularity at k = 0, and the Fourier-integral rule (QAWF) on
     [1, ∞). Accurate to about 1e-8 absolute."""
+    import scipy.integrate
+
     s = np.asarray(s, dtype=float)
     out = []
     for si in s.reshape(-1):

@@ -93,6 +93,7 @@ def _resolve_target(target: str | None):
             f"{name}: not a bundled case ({', '.join(CASES)}) and no such design file"
         )
     data = read_toml(path)
+    _enable_compilation_cache()  # validation builds the system: its array operations too
     from wingbeat.design.load import validate
 
     resolved = validate(data, source=str(path))
@@ -144,7 +145,6 @@ def run_cmd(
         resolved, case, name = _resolve_target(target)
     except WingbeatError as exc:
         raise _fail(exc) from None
-    _enable_compilation_cache()
 
     from wingbeat.reports import vehicle as report
     from wingbeat.reports.io import write_outputs
@@ -792,9 +792,10 @@ def _check_output_folder(folder: Path, key: str) -> None:
 
 
 def _enable_compilation_cache() -> None:
-    """Turn on JAX's persistent compilation cache for the commands that simulate (``run``,
-    ``calibrate``, ``sweep``); ``--help``, ``cases``, ``check`` and ``plot`` do not import
-    JAX for it.
+    """Turn on JAX's persistent compilation cache for the commands that build a design's
+    system (``check``, ``run``, ``calibrate``, ``sweep``, ``sensitivity``, ``optimize``),
+    before they build it (the build's own array operations are compiled programs too);
+    ``--help``, ``cases`` and ``plot`` do not import JAX.
 
     Compiled solvers are stored in ``$WINGBEAT_CACHE_DIR`` (default
     ``~/.cache/wingbeat/jax``; set it to an empty string to disable), so a second run of
@@ -852,5 +853,22 @@ def main() -> None:
         raise SystemExit(1) from None
 
 
-if __name__ == "__main__":  # pragma: no cover
+def console_main() -> None:
+    """The ``wingbeat`` console script: :func:`main` in a process of its own.
+
+    Equinox's runtime checks (inside diffrax, optimistix and lineax) raise through a host
+    callback, and JAX does not store a program holding a host callback in its persistent
+    compilation cache (``_enable_compilation_cache``), so every run compiled its solvers
+    again: 58 s for a second ``wingbeat run`` of apparatus, 39 s with this
+    (benchmarks/README.md). ``EQX_ON_ERROR=nan`` makes a failed check give NaN instead of
+    raising; every wingbeat solver reports a non-finite result as failed, with its
+    reason. It is set here, before equinox is imported, and only for the command's own
+    process (and the Dask workers it starts); a value the user set wins, and library use
+    (``import wingbeat``, or :func:`main` called in a process) keeps equinox's default.
+    """
+    os.environ.setdefault("EQX_ON_ERROR", "nan")
     main()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    console_main()

@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from itertools import pairwise
 
 import numpy as np
-from scipy import integrate, special
 
 from wingbeat.errors import ParameterError, WingbeatError
 
@@ -149,6 +148,8 @@ class Planform(ABC):
         if _is_whole(p) and _is_whole(q):
             r, c, w = self.span_nodes(int(p + q) // 2 + 2)
             return float(np.sum(w * c**p * r**q))
+        from scipy import integrate  # scipy is imported where it is used: 0.4 s at import
+
         b = self._breaks()
         f = lambda r: self.chord(r) ** p * r**q  # noqa: E731
         opts = dict(epsabs=0.0, epsrel=1e-13, limit=200)
@@ -445,6 +446,8 @@ class BetaChord(Planform):
     def trailing_edge(self, r):
         r, inside = self._inside(r)
         s = np.clip((r - self.root_offset) / self.span, 0.0, 1.0)
+        from scipy import special
+
         p, q = self.beta_p, self.beta_q
         with np.errstate(divide="ignore"):
             log_c = special.xlogy(p - 1, s) + special.xlogy(q - 1, 1 - s) - special.betaln(p, q)
@@ -506,6 +509,8 @@ class BetaChord(Planform):
         else:
             n = int(q) // 2 + 2 if _is_whole(q) else 48
             poly = lambda x: (r0 + s * (1 + x) / 2) ** q  # noqa: E731
+        from scipy import special
+
         x, w = special.roots_jacobi(n, b, a)  # weight (1 - x)^b (1 + x)^a on [-1, 1]
         log_c = math.log(self.mean_chord_length) - special.betaln(self.beta_p, self.beta_q)
         scale = s * math.exp(p * log_c - (a + b + 1) * math.log(2.0))

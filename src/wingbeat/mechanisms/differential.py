@@ -36,7 +36,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from wingbeat.concrete import concrete
 from wingbeat.errors import AssemblyError, ParameterError
@@ -173,6 +172,8 @@ class BalanceBarDifferential(eqx.Module):
         if guess is None:  # the lever approximation x ≈ ℓ sin φ, bar level
             guess = (0.5 * self.crank_length * (np.sin(phi_l) + np.sin(phi_r)), 0.0)
         x0 = jnp.array(guess, dtype=float)
+        import optimistix as optx  # imported where used: `wingbeat check` loads this module
+
         sol = optx.root_find(
             lambda u, _: self.stroke_angles(u[0], u[1]) - target,
             optx.Newton(rtol=1e-12, atol=1e-14),

@@ -42,7 +42,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.errors import AssemblyError, ParameterError
@@ -412,6 +411,8 @@ def cable_radius_for(
 
     # the half-range falls monotonically with r_c, from its value at the singular position
     lower, upper = math.log(r_min) + 1e-12, math.log(r_min) + math.log(1e3)
+    import optimistix as optx  # imported where used: `wingbeat check` loads this module
+
     sol = optx.root_find(
         half_range,
         optx.Bisection(rtol=1e-13, atol=1e-13),

@@ -36,9 +36,9 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from wingbeat.concrete import passing, real_scalar
 from wingbeat.errors import ParameterError
@@ -290,13 +290,20 @@ def flexure_stiffness(youngs_modulus, width, thickness, length):
     return e * w * t**3 / (12.0 * l)
 
 
-#: ν at which the factor √(1 − ν + ν²) / (1 − ν²) of eqs. (2)–(3) is smallest [-]
-#: (found numerically; ≈ 0.1811)
-_NU_MIN_FACTOR = float(
-    minimize_scalar(
-        _biaxial_factor, bounds=(0.0, 0.5), method="bounded", options={"xatol": 1e-12}
-    ).x
-)
+@cache
+def _nu_min_factor() -> float:
+    """ν at which the factor √(1 − ν + ν²) / (1 − ν²) of eqs. (2)–(3) is smallest [-]
+    (found numerically, once; ≈ 0.1811). scipy is imported here, not with the module,
+    which ``wingbeat check`` loads."""
+    from scipy.optimize import minimize_scalar
+
+    return float(
+        minimize_scalar(
+            _biaxial_factor, bounds=(0.0, 0.5), method="bounded", options={"xatol": 1e-12}
+        ).x
+    )
+
+
 _NU_MAX = 0.5 - 1e-12  # the open end of the allowed range 0 <= nu < 0.5
 
 
@@ -323,7 +330,7 @@ def smallest_minimum_length(
     (float, float)
         The smallest l_min [m] and the ν [-] at which it occurs.
     """
-    nu = _NU_MIN_FACTOR
+    nu = _nu_min_factor()
     return minimum_flexure_length(thickness, joint_angle, nu, yield_strain), nu
 
 
@@ -364,7 +371,10 @@ def poissons_ratios_for_minimum_length(
         return minimum_flexure_length(thickness, joint_angle, nu, yield_strain) - target
 
     roots = []
-    for lo, hi in ((0.0, _NU_MIN_FACTOR), (_NU_MIN_FACTOR, _NU_MAX)):
+    from scipy.optimize import brentq
+
+    nu_min = _nu_min_factor()
+    for lo, hi in ((0.0, nu_min), (nu_min, _NU_MAX)):
         g_lo, g_hi = gap(lo), gap(hi)
         if g_lo == 0.0:
             roots.append(lo)
