@@ -22,8 +22,11 @@ ratio. Compilation is timed separately (``compile_s``). Implemented so far:
   20 baseline periods timed and scaled), plus a warm-started sweep point.
 - ``monte_carlo``: drag-parity wing-asymmetry Monte Carlo through ``run_sweep`` on a
   2-worker local Dask cluster at two sample counts (throughput and peak memory).
-- ``cli_cold_warm``: ``wingbeat run drag-parity`` in fresh processes with an empty and
-  then a filled JAX persistent compilation cache.
+- ``cli_cold_warm``: ``wingbeat run`` apparatus and drag-parity in fresh processes with
+  an empty and then a filled JAX persistent compilation cache, in the console script's
+  ``EQX_ON_ERROR=nan`` and in equinox's default ``raise``.
+- ``fast_commands``: ``wingbeat --help``, ``cases`` and ``check CASE`` in fresh processes,
+  against a fresh python importing scipy's ``solve_ivp``.
 - ``calibration``: the drag-parity and hybrid-actuator calibrations (Levenberg–Marquardt on
   exact steady-state Jacobians) against scipy ``least_squares`` with finite differences,
   each evaluation priced at its solve_ivp cost.
@@ -414,39 +417,90 @@ def _drag_parity_baseline_point(quick: bool):
 # ----------------------------------------------------------------------------------------
 # cold and warm CLI run (JAX persistent compilation cache)
 # ----------------------------------------------------------------------------------------
-def bench_cli_cold_warm(quick: bool) -> dict:
-    """Wall time of ``wingbeat run drag-parity`` with an empty, then a filled, JAX cache.
+def _wall(args: list[str], env: dict | None = None) -> float:
+    """Wall seconds of one fresh process running ``args`` (it must succeed)."""
+    import subprocess
 
-    Both runs are fresh processes; ``WINGBEAT_CACHE_DIR`` points at a new folder, so the
-    first run compiles everything and the second reads the compiled programs back.
-    ``--quick`` uses the smaller default case (apparatus) instead.
+    t0 = time.perf_counter()
+    subprocess.run(args, env=env, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def bench_cli_cold_warm(quick: bool) -> dict:
+    """Wall time of ``wingbeat run`` (apparatus, then drag-parity) with an empty, then a
+    filled, JAX cache; each also with ``EQX_ON_ERROR=raise`` (equinox's default, which
+    the console script replaces by ``nan`` so the solvers can be cached).
+
+    Every run is a fresh process; ``WINGBEAT_CACHE_DIR`` points at a new folder per case
+    and mode, so the first run compiles everything and the second reads what the cache
+    holds back. ``--quick`` runs apparatus only. The headline (``ours_s`` / ``baseline_s``)
+    is the last case's warm / cold run in the console script's own mode.
     """
     import os
-    import subprocess
     import tempfile
     from pathlib import Path
 
-    case = "apparatus" if quick else "drag-parity"
-    exe = Path(sys.executable).with_name("wingbeat")
-    times = []
+    exe = str(Path(sys.executable).with_name("wingbeat"))
+    cases = ["apparatus"] if quick else ["apparatus", "drag-parity"]
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, WINGBEAT_CACHE_DIR=str(Path(tmp) / "cache"))
-        for k in range(2):
-            t0 = time.perf_counter()
-            subprocess.run([str(exe), "run", case, "--out", str(Path(tmp) / f"out{k}")],
-                           env=env, check=True, capture_output=True)  # fmt: skip
-            times.append(time.perf_counter() - t0)
-        entries = len(list((Path(tmp) / "cache").rglob("*")))
-    cold, warm = times
+        for case in cases:
+            for mode in ("nan", "raise"):
+                cache = Path(tmp) / f"cache-{case}-{mode}"
+                env = dict(os.environ, WINGBEAT_CACHE_DIR=str(cache), EQX_ON_ERROR=mode)
+                cold, warm = (
+                    _wall(
+                        [exe, "run", case, "-q", "--out", str(Path(tmp) / f"{case}-{mode}-{k}")],
+                        env,
+                    )  # fmt: skip
+                    for k in range(2)
+                )
+                entries = list(cache.rglob("*-cache"))
+                rows.append({"case": case, "EQX_ON_ERROR": mode, "cold_s": cold, "warm_s": warm,
+                             "cache_entries": len(entries),
+                             "cache_mb": sum(p.stat().st_size for p in entries) / 1e6})  # fmt: skip
+    head = next(r for r in reversed(rows) if r["EQX_ON_ERROR"] == "nan")
     return {
-        "ours_s": warm,
-        "baseline_s": cold,
-        "ratio": cold / warm,
-        "compile_s": cold - warm,
-        "case": case,
-        "cache_entries": entries,
+        "ours_s": head["warm_s"],
+        "baseline_s": head["cold_s"],
+        "ratio": head["cold_s"] / head["warm_s"],
+        "compile_s": head["cold_s"] - head["warm_s"],
+        "case": head["case"],
+        "runs": rows,
+        "target": "apparatus <= 5 s warm, <= 20 s cold; drag-parity <= 20 s warm (issue 13)",
         "note": "baseline = the cold run (empty cache); ours = the warm run",
     }
+
+
+def bench_fast_commands(quick: bool) -> dict:
+    """Wall time of ``wingbeat --help``, ``cases`` and ``check`` of every bundled case
+    (the best of 3 fresh processes each, after one untimed run that fills the cache).
+
+    The baseline is what a plain script starts with: a fresh ``python -c "from
+    scipy.integrate import solve_ivp"`` (best of 3). ``ours_s`` is the slowest command.
+    """
+    import os
+    import tempfile
+    from pathlib import Path
+
+    exe = str(Path(sys.executable).with_name("wingbeat"))
+    cases = ["apparatus", "drag-parity"] if quick else [
+        "apparatus", "drag-parity", "hybrid-actuator", "mfi-thorax", "tec-free-play"]  # fmt: skip
+    commands = [["--help"], ["cases"]] + [["check", c] for c in cases]
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, WINGBEAT_CACHE_DIR=str(Path(tmp) / "cache"))
+        rows = {}
+        for args in commands:
+            _wall([exe, *args], env)
+            rows[" ".join(args)] = min(_wall([exe, *args], env) for _ in range(3))
+    baseline = min(_wall([sys.executable, "-c", "from scipy.integrate import solve_ivp"])
+                   for _ in range(3))  # fmt: skip
+    ours = max(rows.values())
+    return {
+        "ours_s": ours, "baseline_s": baseline, "ratio": baseline / ours, "compile_s": 0.0,
+        "commands_s": rows, "target": "each <= 0.5 s (issue 13)",
+        "note": "baseline = a fresh python importing scipy's solve_ivp",
+    }  # fmt: skip
 
 
 # ----------------------------------------------------------------------------------------
@@ -612,6 +666,7 @@ BENCHMARKS = {
     "drag_parity_steady_state": bench_drag_parity_steady,
     "monte_carlo": bench_monte_carlo,
     "cli_cold_warm": bench_cli_cold_warm,
+    "fast_commands": bench_fast_commands,
     "calibration": bench_calibration,
     "sensitivity": bench_sensitivity,
 }
