@@ -859,7 +859,7 @@ def console_main() -> None:
     Equinox's runtime checks (inside diffrax, optimistix and lineax) raise through a host
     callback, and JAX does not store a program holding a host callback in its persistent
     compilation cache (``_enable_compilation_cache``), so every run compiled its solvers
-    again: 58 s for a second ``wingbeat run`` of apparatus, 39 s with this
+    again: a second ``wingbeat run`` of drag-parity took 92 s, 35 s with this
     (benchmarks/README.md). ``EQX_ON_ERROR=nan`` makes a failed check give NaN instead of
     raising; every wingbeat solver reports a non-finite result as failed, with its
     reason. It is set here, before equinox is imported, and only for the command's own
