@@ -27,6 +27,7 @@ LAYERS = {
     "quantities": 0,
     "toml_file": 0,
     "problem_file": 0,
+    "programs": 0,  # the store of traced programs (imports only jax and equinox)
     "geometry": 1,
     "aero": 1,
     "mechanisms": 1,

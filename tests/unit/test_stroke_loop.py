@@ -181,7 +181,7 @@ def test_saturation_is_reported(target, u0, u_min, u_max, name, bound):
 
 def test_period_program_compiles_once():
     """Strokes 2..N reuse stroke 1's compilation; so does a loop with other numbers."""
-    cache = stroke_loop._period._cached._cache_size
+    cache = stroke_loop._period._jit._cached._cache_size  # its filter_jit (store off)
     loop = make_loop(oscillator(stiffness=1.1e4), samples_per_period=301)
     before = cache()
     simulate_stroke_loop(loop, 1)

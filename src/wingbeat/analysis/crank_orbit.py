@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -35,6 +34,7 @@ from wingbeat.analysis.periodic import periodic_orbit_arrays
 from wingbeat.analysis.results import COMPLETED, CONVERGED, Status
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.errors import WingbeatError
+from wingbeat.programs import stored_jit
 
 DEFAULT_TOL = 1e-9
 
@@ -246,6 +246,7 @@ def _angle_field(model):
     return field
 
 
+@stored_jit  # one compiled program, not a few hundred eager operations (3.4 s a run)
 def _signals(model, theta, theta_dot):
     """Wing-0 and motor signals at crank angles ``theta`` and rates ``theta_dot`` (arrays)."""
 
@@ -265,7 +266,7 @@ def _signals(model, theta, theta_dot):
 # ----------------------------------------------------------------------------------------
 # time domain
 # ----------------------------------------------------------------------------------------
-@eqx.filter_jit
+@stored_jit
 def _simulate_arrays(model, y0, ts, rtol, atol):
     sol = diffrax.diffeqsolve(
         diffrax.ODETerm(model.vector_field),
@@ -440,11 +441,11 @@ def _angle_map_orbit(model, theta0, rtol, atol, warm_turns, max_newton):
     return omega, period, rel_res, sol.stats["num_steps"], mu, ok
 
 
-_solve_general = eqx.filter_jit(_general_orbit)
-_solve_angle_map = eqx.filter_jit(_angle_map_orbit)
+_solve_general = stored_jit(_general_orbit)
+_solve_angle_map = stored_jit(_angle_map_orbit)
 
 
-@eqx.filter_jit
+@stored_jit
 def _sample_orbit(model, omega, theta0, thetas, rtol, atol):
     sol = _turn(model, omega, theta0, rtol, atol, diffrax.SaveAt(ts=thetas))
     return sol.ys
@@ -533,7 +534,7 @@ def crank_steady_state(
     )
 
 
-@eqx.filter_jit
+@stored_jit
 def orbit_metrics(model: CrankDrive, n_samples: int = 361, rtol=DEFAULT_TOL, atol=DEFAULT_TOL):
     """Scalar steady-state metrics, batchable with ``jax.vmap`` over model leaves.
 

@@ -14,13 +14,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from wingbeat.analysis.results import COMPLETED, Status
 from wingbeat.errors import ParameterError
+from wingbeat.programs import stored_jit
 
 __all__ = ["ForceTracking", "simulate_force_tracking", "tracking_error"]
 
@@ -85,7 +85,7 @@ class ForceTracking(Status):
         return self.force - self.reference
 
 
-@eqx.filter_jit
+@stored_jit
 def _solve(loop, y0, ts, jump_ts, rtol, atol):
     pid = diffrax.PIDController(rtol=rtol, atol=atol)
     controller = pid if jump_ts is None else diffrax.ClipStepSizeController(pid, jump_ts=jump_ts)

@@ -35,6 +35,7 @@ import numpy as np
 import optimistix as optx
 
 from wingbeat.analysis.results import COMPLETED, CONVERGED, Status
+from wingbeat.programs import stored_jit
 
 __all__ = [
     "PeriodicSolution",
@@ -137,7 +138,7 @@ class PeriodicSolution(Status):
         return float(np.max(np.abs(m))) if m.size else 0.0
 
 
-@eqx.filter_jit
+@stored_jit
 def _jitted_field(model, t, y):
     return model.vector_field(t, y)
 
@@ -174,7 +175,7 @@ def _solve(model, y0, t0, t1, saveat, rtol, atol, max_steps, adjoint=None, norm=
     )
 
 
-@eqx.filter_jit
+@stored_jit
 def _simulate(model, y0, ts, rtol, atol, max_steps):
     sol = _solve(model, y0, ts[0], ts[-1], diffrax.SaveAt(ts=ts), rtol, atol, max_steps)
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
@@ -307,7 +308,7 @@ def _periodic_core(model, y_start, period, scale, n_samples, rtol, atol, max_ste
     return ts, ys, mults, res, ok, iters
 
 
-_periodic = eqx.filter_jit(_periodic_core)
+_periodic = stored_jit(_periodic_core)
 
 
 def _one_steady_state(model, y_guess, period, transient, transient_cap, n_samples, rtol, atol,
@@ -361,7 +362,7 @@ def _shooting_message(ok, res, plan):
     return msg
 
 
-@eqx.filter_jit
+@stored_jit
 def _batch(dynamic, static, y_guess, periods, transient, transient_cap, n_samples, rtol, atol,
            max_steps, newton_steps):  # fmt: skip
     def one(dyn, y0, period):
@@ -624,7 +625,7 @@ class _TimeScaled(eqx.Module):
         return self.period * self.model.vector_field(s * self.period, y, args)
 
 
-@eqx.filter_jit
+@stored_jit
 def periodic_orbit_arrays(model, y_ref, period_guess, scale, shift, phase_index, n_samples, rtol,
                           atol, max_steps, newton_steps):  # fmt: skip
     """Traceable core of :func:`periodic_orbit` (no transient, no fallback); ``vmap``-able.
@@ -819,7 +820,7 @@ def periodic_orbit(
     )
 
 
-@eqx.filter_jit
+@stored_jit
 def transient_state(
     model, y_guess, period, transient_periods, rtol=1e-9, atol=1e-12, max_steps=50_000
 ):

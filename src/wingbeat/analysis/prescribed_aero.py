@@ -23,6 +23,7 @@ from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX)
 from wingbeat.aero.added_mass import added_mass_of
 from wingbeat.aero.motion import n_states
 from wingbeat.analysis.results import COMPLETED, Status
+from wingbeat.programs import stored_jit
 
 __all__ = ["PrescribedStrokeTorque", "prescribed_stroke_torque"]
 
@@ -67,7 +68,7 @@ class PrescribedStrokeTorque(Status):
         )  # fmt: skip
 
 
-@eqx.filter_jit
+@stored_jit
 def _states_along(aero, amplitude, omega, ts):
     def rate(t, z, args):
         return aero.state_derivative(amplitude * omega * jnp.cos(omega * t), z)

@@ -78,6 +78,7 @@ from wingbeat.analysis.periodic import (
     periodic_steady_state,
 )
 from wingbeat.analysis.results import CONVERGED, Status
+from wingbeat.programs import stored_jit
 
 __all__ = [
     "FixedPoint",
@@ -217,7 +218,7 @@ def _state_jacobian(build, settings, y, monodromy, info, p, data=None):
     return jnp.where(info[0] > 0.5, dy_dp, jnp.nan)
 
 
-@eqx.filter_jit
+@stored_jit
 def _monodromy_derivative(build, settings, y, p, data, dy_dp):
     """(M, dM/dp_k (n_p, m, m)): the monodromy M = ∂Φ_T/∂y at y*(p) and its derivative
     along (dy*/dp_k, e_k) — forward mode over the forward-mode Jacobian of the period map
@@ -233,7 +234,7 @@ def _monodromy_derivative(build, settings, y, p, data, dy_dp):
     return jax.vmap(along, out_axes=(None, 0))(dy_dp.T, eye)
 
 
-@eqx.filter_jit
+@stored_jit
 def _floquet_stage(build, settings, p, data, y_start, scale):
     """(M, dM/dp) for the Floquet modulus's derivative, all of one scheme: the fixed point
     refined at ``settings``, dy*/dp by the custom rule (forward mode through the period
@@ -530,7 +531,7 @@ def _tangent_flow(build, settings, y0, tangents0, directions, p, data, saveat):
     return ys, tangents, ok & jnp.all(jnp.isfinite(tangents))
 
 
-@eqx.filter_jit
+@stored_jit
 def _metric_core(build, metric, settings, flat, data, y_start, scale, n_samples):
     """Value and Jacobian of ``metric`` on the steady orbit, dy*/dp, the fixed point and
     the sampling's flag.

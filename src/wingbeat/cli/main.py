@@ -799,7 +799,11 @@ def _enable_compilation_cache() -> None:
 
     Compiled solvers are stored in ``$WINGBEAT_CACHE_DIR`` (default
     ``~/.cache/wingbeat/jax``; set it to an empty string to disable), so a second run of
-    the same case skips XLA compilation. Library use (``import wingbeat``) is unaffected.
+    the same case skips XLA compilation. In equinox's ``nan`` mode (the console script's,
+    :func:`console_main`) the solvers' traced programs are kept in its ``programs``
+    folder too (:mod:`wingbeat.programs`), so a second run skips tracing them as well;
+    under ``raise`` they hold host callbacks, which can be neither cached nor exported.
+    Library use (``import wingbeat``) is unaffected.
     """
     path = os.environ.get("WINGBEAT_CACHE_DIR", str(Path.home() / ".cache" / "wingbeat" / "jax"))
     if not path:
@@ -808,6 +812,10 @@ def _enable_compilation_cache() -> None:
 
     jax.config.update("jax_compilation_cache_dir", path)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    if os.environ.get("EQX_ON_ERROR") == "nan":
+        from wingbeat.programs import enable_store
+
+        enable_store(Path(path) / "programs")
 
 
 def _crash_log(exc: BaseException) -> Path | None:

@@ -68,6 +68,7 @@ from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is m
 from wingbeat.control.pd import PDController
 from wingbeat.dynamics.flapping import SinusoidalVoltage
 from wingbeat.errors import ParameterError
+from wingbeat.programs import stored_jit
 
 __all__ = [
     "StrokeAmplitudeLoop",
@@ -384,7 +385,7 @@ def _arrays(tree):
     )
 
 
-@eqx.filter_jit
+@stored_jit
 def _period(system, ratios, y0, t0, u, measure, samples, rtol, atol, max_steps):
     """One stroke at drive amplitude ``u`` (traced) from state ``y0`` at ``t0`` [s]."""
     sys_k = _with_amplitude(system, u, ratios)

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 from wingbeat.actuators.dc_motor import DCMotor
 from wingbeat.dynamics import lagrange
 from wingbeat.mechanisms.crank_slider import CrankSlider
+from wingbeat.programs import stored_jit
 
 
 class CrankDrive(eqx.Module):
@@ -188,7 +189,7 @@ class CrankDrive(eqx.Module):
         return p_in, p_joule, p_fric, p_aero, p_stored
 
 
-@eqx.filter_jit
+@stored_jit
 def _acceleration(drive: CrankDrive, theta, theta_dot):
     """θ̈ [rad/s²] at one scalar state: jitted, so that the nested autodiff of the
     Euler–Lagrange equation is traced once per model structure and reused by every

@@ -32,7 +32,6 @@ components in closed form, so the two can be compared (``tests/unit/test_mfi_tho
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -43,6 +42,7 @@ from wingbeat.dynamics.thorax_linear import LinearThorax
 from wingbeat.errors import ParameterError
 from wingbeat.mechanisms.two_stage import TwoStageTransmission
 from wingbeat.mechanisms.wing_differential import WingDifferential
+from wingbeat.programs import stored_jit
 
 __all__ = ["INPUTS", "ThoraxKinematics", "linear_thorax", "linearise"]
 
@@ -115,7 +115,7 @@ def linearise(system, y0=None):
     return _hessians(system, q0)
 
 
-@eqx.filter_jit
+@stored_jit
 def _hessians(system, q0):
     M = jax.hessian(lambda v: system.kinetic_energy(q0, v))(jnp.zeros_like(q0))
     return M, jax.hessian(system.potential_energy)(q0)

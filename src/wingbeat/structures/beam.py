@@ -67,6 +67,7 @@ import scipy.linalg
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 from wingbeat.concrete import real_scalar
 from wingbeat.errors import ParameterError
+from wingbeat.programs import stored_jit
 
 __all__ = [
     "BeamModes",
@@ -428,7 +429,7 @@ def _scales(beam):
     return y, f
 
 
-@eqx.filter_jit
+@stored_jit
 def _load_path(beam, f_ext_free, factors, rtol, atol, max_steps):
     # optimistix stops when both the Newton step (on z = q/scale) is below
     # atol + rtol |z| and the residual below atol. The residual's round-off grows with
@@ -492,7 +493,7 @@ class BeamModes:
     torsion_shapes: np.ndarray
 
 
-@eqx.filter_jit
+@stored_jit
 def _linear_matrices(beam):
     k = beam.free_tangent_stiffness(jnp.zeros(3 * beam.n_elements))
     return k, beam.free_mass_matrix(), beam.torsion_stiffness(), beam.torsion_mass()
@@ -517,7 +518,7 @@ class FreeVibration(eqx.Module):
     energy: jax.Array
 
 
-@eqx.filter_jit
+@stored_jit
 def _integrate(beam, q0, v0, ts, rtol, atol, max_steps):
     m = beam.free_mass_matrix()
     m_inv = jnp.linalg.inv(m)

@@ -24,6 +24,7 @@ from wingbeat.analysis.crank_orbit import (
     simulate,
 )
 from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.programs import stored_jit
 from wingbeat.structures import WingStrength, material, wing_root_strength
 from wingbeat.studies.crank_studies import (
     NO_STEADY_CYCLE,
@@ -112,7 +113,7 @@ def _sweep_model(resolved: ResolvedVehicle):
     return arrays_as_leaves(resolved.system)
 
 
-@eqx.filter_jit
+@stored_jit
 def _sweep_evaluate(dyn, static):
     """Batched steady orbits of stacked crank drives (autonomous: period solved for)."""
 

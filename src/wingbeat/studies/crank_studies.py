@@ -24,6 +24,7 @@ import xarray as xr
 from wingbeat.analysis.crank_orbit import operating_point, orbit_metrics
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.mechanisms.crank_slider import CrankSlider
+from wingbeat.programs import stored_jit
 
 # ----------------------------------------------------------------------------------------
 # Fig. 6: phase portraits
@@ -196,7 +197,7 @@ class GearStudyResult:
 NO_STEADY_CYCLE = "no forward-turning steady cycle (stall or solver failure)"
 
 
-@eqx.filter_jit
+@stored_jit
 def _batched_metrics(model, gear_ratios, voltages):
     where = operating_point(model)
 

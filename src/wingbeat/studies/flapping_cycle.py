@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -20,6 +19,7 @@ import xarray as xr
 
 from wingbeat.analysis.periodic import PeriodicSolution
 from wingbeat.analysis.results import Status
+from wingbeat.programs import stored_jit
 
 __all__ = [
     "FlappingCycle",
@@ -203,7 +203,7 @@ class FlappingCycle(Status):
         return ds
 
 
-@eqx.filter_jit
+@stored_jit
 def _cycle_arrays(system, ts, ys):
     # the system is an argument (not a closure) so models that differ only in array
     # leaves share one compilation

@@ -35,6 +35,7 @@ from wingbeat.design.vehicle import (
     resolve,
     unsteady_inflow_design,
 )
+from wingbeat.programs import stored_jit
 from wingbeat.studies.steady import solve
 
 __all__ = [
@@ -282,7 +283,7 @@ class TECRun:
         return ok
 
 
-@eqx.filter_jit
+@stored_jit
 def _cycle_signals(system, ts, ys):
     outs = jax.vmap(system.outputs)(ts, ys)
     loads = jax.vmap(system.body_loads)(ts, ys)

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from wingbeat.analysis.periodic import PeriodicSolution
 from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.programs import stored_jit
 from wingbeat.studies.flapping_cycle import FlappingCycle
 
 __all__ = ["VehicleRun", "cycle_outputs"]
@@ -68,7 +68,7 @@ class VehicleRun:
         return float(abs(np.trapezoid(pa + pq, t)) / abs(np.trapezoid(pq, t)))
 
 
-@eqx.filter_jit
+@stored_jit
 def _outputs(system, ts, ys):
     outs = jax.vmap(system.outputs)(ts, ys)
     power = jax.vmap(system.power_balance)(ts, ys)
