@@ -294,8 +294,15 @@ def save(fig: Figure, base: str | Path) -> list[Path]:
     with mpl.rc_context(RC), warnings.catch_warnings():
         warnings.filterwarnings("ignore", "constrained_layout not applied")
         finish(fig)  # again: text may have been added since (a citation under it)
-        for ext, kw in FORMATS.items():
-            target = base.with_name(f"{base.name}.{ext}")
-            fig.savefig(target, **kw)
-            written.append(target)
+        engine = fig.get_layout_engine()
+        # laid out by finish: each file would otherwise run constrained layout again
+        # (apparatus, profiled: 32 layout passes, 6.0 s -> 22 passes, 3.9 s)
+        fig.set_layout_engine("none")
+        try:
+            for ext, kw in FORMATS.items():
+                target = base.with_name(f"{base.name}.{ext}")
+                fig.savefig(target, **kw)
+                written.append(target)
+        finally:
+            fig.set_layout_engine(engine)
     return written
