@@ -15,7 +15,7 @@ equinox's host callbacks can be neither cached nor exported). The model's arrays
 exported program's arguments; its static structure is closed over, so a store keyed on
 that structure is what a real implementation needs. Run:
 
-    pip install flatbuffers   # jax.export's serialisation needs it (not a wingbeat dependency)
+    (flatbuffers, which jax.export's serialisation needs, is a wingbeat dependency since the store)
     python benchmarks/exported_programs.py [--rounds 2]
 
 Prints each process's wall time for the first and the second call and checks that the
