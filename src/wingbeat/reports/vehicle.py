@@ -8,30 +8,45 @@ cases' summaries.
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING
+
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
 from wingbeat.quantities import annotate, quantity
-from wingbeat.reports import (
-    control_sweep,
-    crank_drive,
-    differential_lock,
-    mfi_thorax,
-    steady_cycle,
-    style,
-    tec_vehicle,
-)
-from wingbeat.studies.control_sweep import ControlSweepRun
-from wingbeat.studies.crank_drive import CrankDriveRun
-from wingbeat.studies.differential_lock import DifferentialLockRun
-from wingbeat.studies.mfi_thorax import MFIThoraxRun
-from wingbeat.studies.tec_vehicle import TECRun
+from wingbeat.reports import steady_cycle, style
 from wingbeat.studies.vehicle_run import VehicleRun
+
+if TYPE_CHECKING:
+    from wingbeat.studies.control_sweep import ControlSweepRun
+    from wingbeat.studies.crank_drive import CrankDriveRun
+    from wingbeat.studies.differential_lock import DifferentialLockRun
+    from wingbeat.studies.mfi_thorax import MFIThoraxRun
+    from wingbeat.studies.tec_vehicle import TECRun
 
 __all__ = ["datasets", "figures", "summary"]
 
 SIDES = ("left", "right")
+
+_REPORT_OF = {
+    "CrankDriveRun": "crank_drive",
+    "DifferentialLockRun": "differential_lock",
+    "ControlSweepRun": "control_sweep",
+    "TECRun": "tec_vehicle",
+    "MFIThoraxRun": "mfi_thorax",
+}
+"""A study's run class -> the report module that writes it, imported only when such a
+run is written (importing them all cost every run about a second); a
+:class:`VehicleRun` is written here."""
+
+
+def _report(r):
+    """The report module of run ``r``, or None for a :class:`VehicleRun`."""
+    name = _REPORT_OF.get(type(r).__name__)
+    return None if name is None else importlib.import_module(f"wingbeat.reports.{name}")
+
 
 _OUTPUTS = {
     "current": "max_current",
@@ -48,18 +63,12 @@ def _f(x, nd=4):
     return round(x, nd) if np.isfinite(x) else None
 
 
-def summary(r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun | TECRun) -> dict:
+def summary(
+    r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun | TECRun | MFIThoraxRun,
+) -> dict:
     """JSON-able summary (keys carry the display unit)."""
-    if isinstance(r, CrankDriveRun):
-        return crank_drive.summary(r)
-    if isinstance(r, DifferentialLockRun):
-        return differential_lock.summary(r)
-    if isinstance(r, ControlSweepRun):
-        return control_sweep.summary(r)
-    if isinstance(r, TECRun):
-        return tec_vehicle.summary(r)
-    if isinstance(r, MFIThoraxRun):
-        return mfi_thorax.summary(r)
+    if (report := _report(r)) is not None:
+        return report.summary(r)
     d, sol, c = r.resolved.design, r.solution, r.cycle
     ok = sol.success
     out = {
@@ -110,16 +119,8 @@ def datasets(
 
 def _datasets(r) -> dict[str, xr.Dataset]:
     """The steady cycle (wing motion, loads, outputs, power) as one dataset."""
-    if isinstance(r, CrankDriveRun):
-        return crank_drive.datasets(r)
-    if isinstance(r, DifferentialLockRun):
-        return differential_lock.datasets(r)
-    if isinstance(r, ControlSweepRun):
-        return control_sweep.datasets(r)
-    if isinstance(r, TECRun):
-        return tec_vehicle.datasets(r)
-    if isinstance(r, MFIThoraxRun):
-        return mfi_thorax.datasets(r)
+    if (report := _report(r)) is not None:
+        return report.datasets(r)
     return steady_cycle.datasets(r)
 
 
@@ -127,16 +128,8 @@ def figures(
     r: VehicleRun | CrankDriveRun | DifferentialLockRun | ControlSweepRun,
 ) -> dict[str, Figure]:
     """The steady cycle: wing angles, actuator outputs and the power balance."""
-    if isinstance(r, CrankDriveRun):
-        return crank_drive.figures(r)
-    if isinstance(r, DifferentialLockRun):
-        return differential_lock.figures(r)
-    if isinstance(r, ControlSweepRun):
-        return control_sweep.figures(r)
-    if isinstance(r, TECRun):
-        return tec_vehicle.figures(r)
-    if isinstance(r, MFIThoraxRun):
-        return mfi_thorax.figures(r)
+    if (report := _report(r)) is not None:
+        return report.figures(r)
     if not r.solution.success:
         return {}
     return {"steady_cycle": _fig_steady(r)}
