@@ -14,17 +14,23 @@ The store changes how fast a result comes, never the result: a loaded program is
 program the function traced, and the tests check bit-identical results. A program is
 found again only for the same
 
-- function (module and qualified name) and wingbeat source (a hash of every module),
+- function, named by module and qualified name, and wingbeat's source (a hash of every
+  module and data file);
 - static arguments (everything that is not an array, compared by value, as
-  ``filter_jit`` does) and array shapes, dtypes and weak types,
-- versions of jax, jaxlib, equinox, diffrax, optimistix and lineax, the backend and
-  device kind, 64-bit mode and ``EQX_ON_ERROR``.
+  ``filter_jit`` does; a function among them by a name that leads back to it, with a
+  hash of its code if it is not wingbeat's) and array shapes, dtypes and weak types;
+- versions of Python, jax, jaxlib, equinox, diffrax, optimistix, lineax, numpy and
+  scipy, the backend and device kind;
+- settings a trace reads: 64-bit mode, matmul precision, dtype and rank promotion, the
+  PRNG implementation and equinox's ``EQX_ON_ERROR`` (read at each call).
 
 A call falls back to plain ``filter_jit``, silently and with the same result, when the
 store is off (the default: only the command line turns it on), when an argument is
 being traced (the call is inside a ``jit``, ``vmap`` or derivative), when a static
-argument cannot be compared by value (a closure or lambda), or when the program cannot
-be exported (it holds host callbacks: equinox's checks under ``EQX_ON_ERROR=raise``).
+argument cannot be compared by value (a closure, a lambda, a transformed function such
+as ``jax.grad(f)``, a bound method of a plain object) or is unhashable, or when the
+program cannot be exported (it holds host callbacks: equinox's checks under
+``EQX_ON_ERROR=raise``).
 """
 
 from __future__ import annotations
@@ -33,13 +39,18 @@ import functools
 import hashlib
 import io
 import logging
+import marshal
 import os
 import pickle
+import sys
+import tempfile
 import types
+import typing
 from pathlib import Path
 from typing import Any
 
 import equinox as eqx
+import equinox._config as eqx_config
 import jax
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
@@ -47,7 +58,7 @@ from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is m
 __all__ = ["enable_store", "store_folder", "stored_jit"]
 
 _log = logging.getLogger(__name__)
-_FORMAT = 1  # bump when the file layout below changes
+_FORMAT = 2  # bump when the file layout below changes
 _folder: Path | None = None
 
 
@@ -78,70 +89,136 @@ class _NotComparable(Exception):
     pass
 
 
+class _Aval(typing.NamedTuple):
+    """An array argument in a key: its shape, dtype and weak type (not its values)."""
+
+    shape: tuple
+    dtype: str
+    weak_type: bool
+
+
+def _aval(x) -> _Aval:
+    return _Aval(tuple(x.shape), str(x.dtype), bool(getattr(x, "weak_type", False)))
+
+
+def _resolves_to(obj) -> bool:
+    """True if ``obj``'s module and qualified name lead back to ``obj`` itself (or to the
+    :func:`stored_jit` wrapper of it): only then does its name say what it computes."""
+    mod, qual = getattr(obj, "__module__", None), getattr(obj, "__qualname__", None)
+    if not isinstance(mod, str) or not isinstance(qual, str) or "<" in qual:
+        return False
+    found = sys.modules.get(mod)
+    for part in qual.split("."):
+        found = getattr(found, part, None)
+    return found is obj or (isinstance(found, _StoredJit) and found._fn is obj)
+
+
 class _KeyPickler(pickle.Pickler):
-    """Pickles a call's static arguments for its key: functions by qualified name, and
-    refuses closures and lambdas (two of them can share a name but not a value)."""
+    """Pickles a call's function and static arguments for its key. A function is named
+    only if its name leads back to it (a module-level function, a jitted or custom-JVP
+    function bound at module level); its code is hashed too unless it is wingbeat's
+    (whose source is in the key). Anything else callable that a name would not
+    describe — a closure, a lambda, a transformed function (``jax.grad(f)`` wraps
+    ``f``), a decorator's product, a bound method of a plain object or a builtin — is
+    refused, and the call is not stored."""
 
     def reducer_override(self, obj):
-        fn = getattr(obj, "__wrapped__", None) if not isinstance(obj, type) else None
-        if fn is not None and callable(fn) and not isinstance(obj, eqx.Module):
-            obj = fn  # jax.jit / functools.wraps wrappers: the function they wrap
-        if isinstance(obj, types.FunctionType):
-            name = obj.__qualname__
-            if obj.__closure__ or "<" in name:
-                raise _NotComparable(f"{obj.__module__}.{name} is a closure or lambda")
-            return (str, (f"function {obj.__module__}.{name}",))
-        if isinstance(obj, types.BuiltinFunctionType):
-            return (str, (f"builtin {getattr(obj, '__module__', '')}.{obj.__qualname__}",))
-        return NotImplemented
-
-
-def _aval(x) -> tuple:
-    return ("array", tuple(x.shape), str(x.dtype), bool(getattr(x, "weak_type", False)))
+        if isinstance(obj, _StoredJit):
+            obj = obj._fn
+        if isinstance(obj, type | eqx.Module):
+            return NotImplemented  # classes by reference; modules by value (bound methods too)
+        named = isinstance(obj, types.FunctionType | types.BuiltinFunctionType | types.MethodType)
+        if not (named or hasattr(obj, "__wrapped__")):
+            return NotImplemented
+        if getattr(obj, "__closure__", None) or not _resolves_to(obj):
+            raise _NotComparable(f"{getattr(obj, '__qualname__', obj)!r} is not a named function")
+        name = f"{obj.__module__}.{obj.__qualname__}"
+        if isinstance(obj, types.FunctionType) and not obj.__module__.startswith("wingbeat."):
+            name += " " + hashlib.sha256(marshal.dumps(obj.__code__)).hexdigest()
+        return (str, (f"function {name}",))
 
 
 @functools.cache
 def _environment() -> bytes:
+    """What a process keeps for its whole life: wingbeat's source, versions, device."""
     import diffrax
     import jaxlib
     import lineax
+    import numpy
     import optimistix
+    import scipy
 
     src = Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for path in sorted(src.rglob("*.py")):
-        h.update(str(path.relative_to(src)).encode())
-        h.update(path.read_bytes())
+    for path in sorted(src.rglob("*")):
+        if path.is_file() and path.suffix in (".py", ".toml"):
+            h.update(str(path.relative_to(src)).encode())
+            h.update(path.read_bytes())
     dev = jax.devices()[0]
     parts = (
         _FORMAT,
         h.hexdigest(),
+        sys.version,
         jax.__version__,
         jaxlib.__version__,
         eqx.__version__,
         diffrax.__version__,
         optimistix.__version__,
         lineax.__version__,
+        numpy.__version__,
+        scipy.__version__,
         dev.platform,
         dev.device_kind,
-        bool(jax.config.jax_enable_x64),
-        str(jax.config.jax_default_matmul_precision),
-        os.environ.get("EQX_ON_ERROR", "raise"),
     )
     return repr(parts).encode()
+
+
+def _configuration() -> tuple:
+    """What a trace reads from settings that can change while a process runs (read at
+    each call: a ``jax.default_matmul_precision`` context changes the program)."""
+    c = jax.config
+    return (
+        bool(c.jax_enable_x64),
+        str(c.jax_default_matmul_precision),
+        str(c.jax_numpy_dtype_promotion),
+        str(c.jax_numpy_rank_promotion),
+        str(c.jax_default_prng_impl),
+        bool(c.jax_threefry_partitionable),
+        str(eqx_config.EQX_ON_ERROR),  # fixed when equinox was imported, as equinox reads it
+    )
 
 
 def _key(fn, args, kwargs) -> str | None:
     described = jax.tree.map(lambda x: _aval(x) if eqx.is_array(x) else x, (args, kwargs))
     buf = io.BytesIO()
     try:
-        _KeyPickler(buf, protocol=5).dump((fn.__module__, fn.__qualname__, described))
-    except (_NotComparable, pickle.PicklingError, TypeError, AttributeError) as exc:
-        _log.debug("program store: %s not stored (%s)", fn.__qualname__, exc)
+        _KeyPickler(buf, protocol=5).dump((fn, _configuration(), described))
+    except Exception as exc:  # not comparable by value: traced as filter_jit does
+        _log.debug("program store: %s not stored (%s)", getattr(fn, "__qualname__", fn), exc)
         return None
     h = hashlib.sha256(_environment())
     h.update(buf.getvalue())
     return h.hexdigest()
+
+
+def _caller(exported, weak: list[bool]):
+    """The exported program as a jitted call, its outputs' weak types restored (a
+    serialised program keeps dtypes, not weak types); None if that cannot be done."""
+    if not any(weak):
+        return jax.jit(exported.call)
+    try:
+        from jax._src.lax.lax import _convert_element_type
+    except ImportError:  # a jax without it: such programs are not stored
+        return None
+
+    def call(*values):
+        out = exported.call(*values)
+        return [
+            _convert_element_type(o, weak_type=True) if w else o
+            for o, w in zip(out, weak, strict=True)
+        ]
+
+    return jax.jit(call)
 
 
 class _StoredJit:
@@ -168,6 +245,10 @@ class _StoredJit:
         leaves, treedef = jax.tree.flatten(dyn)
         if any(isinstance(x, jax.core.Tracer) for x in leaves):
             return self._jit(*args, **kwargs)
+        try:  # filter_jit hashes the static arguments and refuses what is unhashable
+            hash((treedef, jax.tree.structure(static), tuple(jax.tree.leaves(static))))
+        except TypeError:
+            return self._jit(*args, **kwargs)
         key = _key(self._fn, args, kwargs)
         if key is None or key in self._refused:
             return self._jit(*args, **kwargs)
@@ -192,12 +273,14 @@ class _StoredJit:
         try:
             record = pickle.loads(blob)
             exported = jax.export.deserialize(bytearray(record["exported"]))
-            skeleton = record["skeleton"]
+            skeleton, call = record["skeleton"], _caller(exported, record["weak"])
         except Exception as exc:  # a damaged or foreign file: trace and write it again
             _log.debug("program store: %s unreadable (%s)", path.name, exc)
             return None
+        if call is None:
+            return None
         _log.debug("program store: %s loaded from %s", self._fn.__qualname__, path.name)
-        return jax.jit(exported.call), skeleton
+        return call, skeleton
 
     def _export(self, path: Path, static, treedef, leaves):
         captured = {}
@@ -214,27 +297,37 @@ class _StoredJit:
                 return x
 
             captured["skeleton"] = jax.tree.map(slot, out)
+            captured["weak"] = [bool(x.aval.weak_type) for x in out_leaves]
             return out_leaves
 
-        try:
+        try:  # an error raised while tracing is raised again by filter_jit's trace
             exported = jax.export.export(jax.jit(flat))(*leaves)
-            record = {"exported": exported.serialize(), "skeleton": captured["skeleton"]}
+            record = {
+                "exported": exported.serialize(),
+                "skeleton": captured["skeleton"],
+                "weak": captured["weak"],
+            }
             blob = pickle.dumps(record, protocol=5)
+            call = _caller(exported, record["weak"])
         except Exception as exc:  # host callbacks, an unpicklable output, ...
             _log.debug("program store: %s not exported (%s)", self._fn.__qualname__, exc)
             return None
+        if call is None:
+            return None
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_bytes(blob)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+            with os.fdopen(fd, "wb") as f:
+                f.write(blob)
             os.replace(tmp, path)
         except OSError as exc:  # a read-only store still runs the program
             _log.debug("program store: %s not written (%s)", path, exc)
-        return jax.jit(exported.call), captured["skeleton"]
+        return call, captured["skeleton"]
 
 
 def stored_jit(fn):
     """``equinox.filter_jit(fn)``, whose traced programs are kept in the store (see the
     module docstring) when :func:`enable_store` has turned it on. Same arguments, same
-    results; for a module-level function."""
+    results. Only a module-level function's programs are stored (its name must lead back
+    to it); any other callable is jitted as ``filter_jit`` does."""
     return _StoredJit(fn)

@@ -2,6 +2,7 @@
 result to the bit, is found again only for the same function, static values, shapes and
 environment, and every case it cannot handle falls back to plain ``filter_jit``."""
 
+import functools
 import json
 import os
 import subprocess
@@ -112,16 +113,96 @@ def test_traced_arguments_fall_back_to_filter_jit(store):
     assert len(_files(store)) == 1  # only the untraced call was stored
 
 
-def test_closures_are_not_stored_and_still_run(store):
-    def scaled(fn, x):
-        return fn(x)
+def apply(fn, x):
+    return fn(x)
 
-    f = programs.stored_jit(scaled)
-    for c in (2.0, 3.0):  # two closures with one name: a key by name would mix them up
-        assert float(f(lambda x, c=c: c * x, jnp.array(1.0))) == c
-        assert float(f(jax.tree_util.Partial(jnp.multiply, c), jnp.array(1.0))) == c
-    assert float(f(jnp.sin, jnp.array(0.5))) == pytest.approx(np.sin(0.5), rel=1e-15)
-    assert len(_files(store)) == 3  # the Partials (by value) and jnp.sin (by name)
+
+def times(c, x):
+    return c * x
+
+
+def energy(x):
+    return jnp.sum(x**3)
+
+
+def scale_by(c):
+    def decorate(f):
+        @functools.wraps(f)
+        def scaled(x):
+            return c * f(x)
+
+        return scaled
+
+    return decorate
+
+
+class Holder:
+    def __init__(self, c):
+        self.c = c
+
+    def m(self, x):
+        return self.c * x
+
+
+def test_functions_as_arguments_are_stored_only_when_named(store):
+    """A function argument goes into the key by a name only if that name leads back to
+    it; a closure, a lambda, ``jax.grad(f)`` (which wraps ``f``), a decorator's product
+    or a bound method would share its name with a different computation."""
+    f = programs.stored_jit(apply)
+    x = jnp.array([0.0, 1.0, 2.0])
+    for c in (2.0, 3.0):
+        np.testing.assert_array_equal(f(lambda v, c=c: c * v, x), c * x)
+        np.testing.assert_array_equal(f(scale_by(c)(energy), x), c * energy(x))
+        np.testing.assert_array_equal(f(Holder(c).m, x), c * x)
+    assert _files(store) == []
+    np.testing.assert_array_equal(f(energy, x), energy(x))
+    np.testing.assert_array_equal(f(jax.grad(energy), x), 3 * x**2)  # not energy's program
+    np.testing.assert_array_equal(f(jax.vmap(jnp.sin), x), jnp.sin(x))
+    assert len(_files(store)) == 1  # energy, by name; the transformed ones are refused
+    for c in (2.0, 3.0):  # a Partial goes by value: its function by name, c as a static
+        np.testing.assert_array_equal(f(jax.tree_util.Partial(times, c), x), c * x)
+    np.testing.assert_allclose(f(jnp.sin, x), np.sin(x), rtol=1e-15)
+    assert len(_files(store)) == 4
+
+
+def test_only_module_level_functions_are_stored(store):
+    def make(c):
+        return programs.stored_jit(lambda x: c * x)
+
+    assert float(make(2.0)(jnp.array(1.0))) == 2.0 and float(make(3.0)(jnp.array(1.0))) == 3.0
+    assert _files(store) == []
+
+
+def test_weak_types_and_settings_read_while_tracing(store):
+    f = programs.stored_jit(response)
+    model = Spring(jnp.array(2.0), "s")
+    x = jnp.asarray(1.5)  # a weak-typed scalar array
+    assert x.weak_type
+    reference = eqx.filter_jit(response)(model, x, 0.5)
+    for g in (f, programs.stored_jit(response)):  # exported, then loaded
+        out = g(model, x, 0.5)
+        assert [o.weak_type for o in jax.tree.leaves(out) if hasattr(o, "weak_type")] == [
+            o.weak_type for o in jax.tree.leaves(reference) if hasattr(o, "weak_type")
+        ]
+        assert (out["y"] * jnp.ones(2, jnp.float32)).dtype == (
+            reference["y"] * jnp.ones(2, jnp.float32)
+        ).dtype
+    assert len(_files(store)) == 1
+    with jax.default_matmul_precision("bfloat16"):
+        f(model, x, 0.5)
+    assert len(_files(store)) == 2  # another setting, another program
+
+
+def ignore_tag(x, tag):
+    return 2.0 * x
+
+
+def test_unhashable_static_arguments_fail_as_in_filter_jit(store):
+    with pytest.raises(Exception) as plain:
+        eqx.filter_jit(ignore_tag)(jnp.ones(2), {1, 2})
+    with pytest.raises(type(plain.value)):
+        programs.stored_jit(ignore_tag)(jnp.ones(2), {1, 2})
+    assert _files(store) == []
 
 
 def test_host_callbacks_damage_and_unwritable_folders_fall_back(store, tmp_path):
