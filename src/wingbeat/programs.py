@@ -308,6 +308,10 @@ class _StoredJit:
                 "weak": captured["weak"],
             }
             blob = pickle.dumps(record, protocol=5)
+            # call the program as a later process will, read back from its bytes: the
+            # freshly exported one keeps weak types that the bytes do not, so its
+            # compiled form would differ and miss XLA's cache in the next process
+            exported = jax.export.deserialize(bytearray(record["exported"]))
             call = _caller(exported, record["weak"])
         except Exception as exc:  # host callbacks, an unpicklable output, ...
             _log.debug("program store: %s not exported (%s)", self._fn.__qualname__, exc)
