@@ -78,12 +78,6 @@ def store_folder() -> Path | None:
 class _Slot:
     """Where an output array goes in a stored output skeleton."""
 
-    def __eq__(self, other):
-        return isinstance(other, _Slot)
-
-    def __hash__(self):
-        return 0
-
 
 class _NotComparable(Exception):
     pass
@@ -221,6 +215,12 @@ def _caller(exported, weak: list[bool]):
     return jax.jit(call)
 
 
+def _entry(record: dict):
+    """(jitted call, output skeleton) of a stored record, or None if it cannot run."""
+    call = _caller(jax.export.deserialize(bytearray(record["exported"])), record["weak"])
+    return None if call is None else (call, record["skeleton"])
+
+
 class _StoredJit:
     """:func:`equinox.filter_jit` of ``fn``, with its programs kept in the store."""
 
@@ -271,16 +271,13 @@ class _StoredJit:
         except OSError:
             return None
         try:
-            record = pickle.loads(blob)
-            exported = jax.export.deserialize(bytearray(record["exported"]))
-            skeleton, call = record["skeleton"], _caller(exported, record["weak"])
+            entry = _entry(pickle.loads(blob))
         except Exception as exc:  # a damaged or foreign file: trace and write it again
             _log.debug("program store: %s unreadable (%s)", path.name, exc)
             return None
-        if call is None:
-            return None
-        _log.debug("program store: %s loaded from %s", self._fn.__qualname__, path.name)
-        return call, skeleton
+        if entry is not None:
+            _log.debug("program store: %s loaded from %s", self._fn.__qualname__, path.name)
+        return entry
 
     def _export(self, path: Path, static, treedef, leaves):
         captured = {}
@@ -311,12 +308,11 @@ class _StoredJit:
             # call the program as a later process will, read back from its bytes: the
             # freshly exported one keeps weak types that the bytes do not, so its
             # compiled form would differ and miss XLA's cache in the next process
-            exported = jax.export.deserialize(bytearray(record["exported"]))
-            call = _caller(exported, record["weak"])
+            entry = _entry(record)
         except Exception as exc:  # host callbacks, an unpicklable output, ...
             _log.debug("program store: %s not exported (%s)", self._fn.__qualname__, exc)
             return None
-        if call is None:
+        if entry is None:
             return None
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -326,7 +322,7 @@ class _StoredJit:
             os.replace(tmp, path)
         except OSError as exc:  # a read-only store still runs the program
             _log.debug("program store: %s not written (%s)", path, exc)
-        return call, captured["skeleton"]
+        return entry
 
 
 def stored_jit(fn):
