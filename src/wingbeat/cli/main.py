@@ -148,6 +148,7 @@ def run_cmd(
 
     from wingbeat.reports import vehicle as report
     from wingbeat.reports.io import write_outputs
+    from wingbeat.reports.style import deferred_layout
     from wingbeat.studies import vehicle as study
 
     out_dir = out if out is not None else Path("wingbeat-out") / name
@@ -168,12 +169,13 @@ def run_cmd(
             summary["comparison"] = [r.as_dict() for r in rows]
             summary["reference"] = case.reference.citation
         status.update(f"{name}: writing {out_dir}…")
-        figures = report.figures(run)
-        if case is not None:  # every figure a case writes cites its paper
-            from wingbeat.cases.references import cite_figures
+        with deferred_layout():  # laid out once, when saved, with the citation under it
+            figures = report.figures(run)
+            if case is not None:  # every figure a case writes cites its paper
+                from wingbeat.cases.references import cite_figures
 
-            cite_figures(figures, case.reference)
-        written = write_outputs(out_dir, summary, report.datasets(run), figures)
+                cite_figures(figures, case.reference)
+            written = write_outputs(out_dir, summary, report.datasets(run), figures)
     if as_json:
         print(json.dumps(summary, indent=2))
     else:

@@ -19,6 +19,8 @@ vector PDF of a figure.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import textwrap
 import warnings
@@ -50,6 +52,7 @@ __all__ = [
     "SMALL",
     "TWO_COLUMN",
     "colormap",
+    "deferred_layout",
     "figure",
     "finish",
     "fit_text",
@@ -139,10 +142,29 @@ def figure(width: float = ONE_COLUMN, height: float | None = None, nrows=1, ncol
     return fig, fig.subplots(nrows, ncols, **kw)
 
 
+_DEFERRED = contextvars.ContextVar("wingbeat_deferred_layout", default=False)
+
+
+@contextlib.contextmanager
+def deferred_layout():
+    """Inside this block, :func:`styled` figure functions return their figures not yet
+    laid out, and :func:`save` lays each out once, for what it holds by then. For a
+    caller that adds to the figures before it saves them (the command line adds a
+    case's citation under each): the layout made in the figure function would be made
+    again (apparatus: 22 layout passes -> 12). Scoped like ``rc_context``: it changes
+    nothing outside the block, and a figure drawn outside it is laid out as usual."""
+    token = _DEFERRED.set(True)
+    try:
+        yield
+    finally:
+        _DEFERRED.reset(token)
+
+
 def styled(fn):
     """Run the figure function ``fn`` inside ``rc_context(RC)`` and draw what it returns
     (a Figure or a dict of them) once inside it, so ticks and layout made lazily at
-    draw time get the style too, and nothing of it outlives the call."""
+    draw time get the style too, and nothing of it outlives the call. Inside
+    :func:`deferred_layout` it is not drawn here: :func:`save` lays it out."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
@@ -150,9 +172,10 @@ def styled(fn):
             # a first layout may collapse under a long label that fit_text then breaks
             warnings.filterwarnings("ignore", "constrained_layout not applied")
             out = fn(*args, **kwargs)
-            for fig in out.values() if isinstance(out, dict) else [out]:
-                if fig is not None:
-                    finish(fig)
+            if not _DEFERRED.get():
+                for fig in out.values() if isinstance(out, dict) else [out]:
+                    if fig is not None:
+                        finish(fig)
         return out
 
     return wrapper
@@ -168,6 +191,9 @@ def finish(fig: Figure) -> None:
         if not fit_text(fig) and not moved:
             break
         fig.draw_without_rendering()
+    # drawn as it is: the tick updates of the extents read since mark it stale, but
+    # change nothing (a later change marks it stale again, so save() lays it out again)
+    fig.stale = False
 
 
 def legend_below(ax, handles=None, labels=None, **kw):
@@ -288,12 +314,14 @@ def no_data(ax, text: str) -> None:
 
 
 def save(fig: Figure, base: str | Path) -> list[Path]:
-    """Write ``fig`` as ``base.png`` and ``base.pdf`` (vector); returns the paths."""
+    """Write ``fig`` as ``base.png`` and ``base.pdf`` (vector), laid out first
+    (:func:`finish`) if it changed since it was last drawn; returns the paths."""
     base = Path(base)
     written = []
     with mpl.rc_context(RC), warnings.catch_warnings():
         warnings.filterwarnings("ignore", "constrained_layout not applied")
-        finish(fig)  # again: text may have been added since (a citation under it)
+        if fig.stale:  # not laid out since its last change (e.g. a citation added)
+            finish(fig)
         engine = fig.get_layout_engine()
         # laid out by finish: each file would otherwise run constrained layout again
         # (apparatus, profiled: 32 layout passes, 6.0 s -> 22 passes, 3.9 s)
