@@ -88,6 +88,14 @@ class PhasePortraitGrid:
         )
 
 
+@stored_jit
+def _portrait(crank_radius, rod_length, theta):
+    """φ(θ), ∂φ/∂θ [rad] and the stroke amplitude of the crank-slider with a = 1 (one
+    compiled program for every cell of the grid)."""
+    mech = CrankSlider(a=1.0, crank_radius=crank_radius, rod_length=rod_length)
+    return mech.phi(theta), mech.dphi_dtheta(theta), mech.stroke_amplitude
+
+
 def phase_portrait_grid(
     rod_ratios, crank_ratios, smoothness_limit: float = 2.0, n_samples: int = 721, rel_tol=1e-9
 ) -> PhasePortraitGrid:
@@ -123,10 +131,10 @@ def phase_portrait_grid(
             if abs(lr - rr) <= rel_tol * rr:
                 verdict[i, j] = SINGULAR
                 continue
-            mech = CrankSlider(a=1.0, crank_radius=rr, rod_length=lr)
-            phi[i, j] = np.asarray(mech.phi(theta))
-            dphi[i, j] = np.asarray(mech.dphi_dtheta(theta))
-            amp[i, j] = float(mech.stroke_amplitude)
+            CrankSlider(a=1.0, crank_radius=rr, rod_length=lr)  # its assembly checks
+            angles = _portrait(jnp.float64(rr), jnp.float64(lr), jnp.asarray(theta))
+            phi[i, j], dphi[i, j] = np.asarray(angles[0]), np.asarray(angles[1])
+            amp[i, j] = float(angles[2])
             peak[i, j] = np.max(np.abs(dphi[i, j])) / amp[i, j]
             verdict[i, j] = NON_SMOOTH if peak[i, j] > smoothness_limit else SMOOTH
     return PhasePortraitGrid(rods, cranks, theta, phi, dphi, amp, peak, verdict)
@@ -289,13 +297,21 @@ def aero_torque_cycle(model, flap_frequency: float, free_streams, n_samples: int
         mechanism, wing_aero = model.mechanism, model.aero
     else:
         mechanism, wing_aero = model.kinematics.mechanism, model.wings[0].aero
-    phi = np.asarray(mechanism.phi(theta))
-    phi_dot = np.asarray(mechanism.dphi_dtheta(theta) * omega)
     speeds = np.asarray(free_streams, dtype=float)
+    phi, phi_dot, tau = (np.asarray(x) for x in _aero_torques(
+        mechanism, wing_aero, jnp.asarray(theta), jnp.float64(omega), jnp.asarray(speeds)))  # fmt: skip
+    return AeroTorqueCycle(float(flap_frequency), speeds, t, phi, phi_dot, tau)
+
+
+@stored_jit
+def _aero_torques(mechanism, wing_aero, theta, omega, speeds):
+    """φ(θ) [rad], φ̇ [rad/s] at crank speed ``omega`` and the resisting torque [N·m] at
+    each free stream of ``speeds`` [m/s] (free streams × samples): one compiled program."""
+    phi = mechanism.phi(theta)
+    phi_dot = mechanism.dphi_dtheta(theta) * omega
 
     def torque(v):
         aero = eqx.tree_at(lambda a: a.v_inf, wing_aero, v)
-        return aero.resisting_torque(jnp.asarray(phi_dot))
+        return aero.resisting_torque(phi_dot)
 
-    tau = np.asarray(jax.vmap(torque)(jnp.asarray(speeds)))
-    return AeroTorqueCycle(float(flap_frequency), speeds, t, phi, phi_dot, tau)
+    return phi, phi_dot, jax.vmap(torque)(speeds)
