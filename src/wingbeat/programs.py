@@ -55,7 +55,7 @@ import jax
 
 from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
 
-__all__ = ["enable_store", "store_folder", "stored_jit"]
+__all__ = ["default_cache_folder", "enable_store", "store_folder", "stored_jit", "use_cache"]
 
 _log = logging.getLogger(__name__)
 _FORMAT = 2  # bump when the file layout below changes
@@ -73,6 +73,48 @@ def enable_store(folder: str | os.PathLike | None) -> None:
 def store_folder() -> Path | None:
     """The folder programs are kept in, or None when the store is off."""
     return _folder
+
+
+def default_cache_folder() -> str:
+    """``$WINGBEAT_CACHE_DIR`` if it is set (an empty string means no cache), else
+    ``~/.cache/wingbeat/jax``: the folder :func:`use_cache` and the command line use."""
+    return os.environ.get("WINGBEAT_CACHE_DIR", str(Path.home() / ".cache" / "wingbeat" / "jax"))
+
+
+def use_cache(folder: str | os.PathLike | None = None) -> Path | None:
+    """Keep compiled programs between Python processes, as the command line does:
+    JAX's persistent compilation cache in ``folder`` and, when equinox runs with
+    ``EQX_ON_ERROR=nan``, the solvers' traced programs in ``folder/programs``
+    (:func:`enable_store`), so a second process skips tracing and compiling them.
+
+    Parameters
+    ----------
+    folder : path, optional
+        Default :func:`default_cache_folder`; an empty string turns nothing on.
+
+    Returns
+    -------
+    The folder in use, or None if nothing was turned on.
+
+    Notes
+    -----
+    ``EQX_ON_ERROR`` is read by equinox when it is imported, so set it in the
+    environment before Python starts (``EQX_ON_ERROR=nan python script.py``): a failed
+    check inside a solve then gives NaN, which every wingbeat solver reports as a failed
+    result with its reason, where equinox's default (``raise``) raises, and its checks'
+    host callbacks keep the solvers out of both caches. Results are the same either way
+    (``tests/unit/test_program_store.py``). The settings are process-wide, like JAX's
+    own; the README's worked example takes about 30 s in every process without them and
+    about 6 s from the second process on with them (benchmarks/README.md).
+    """
+    folder = default_cache_folder() if folder is None else os.fspath(folder)
+    if not folder:
+        return None
+    jax.config.update("jax_compilation_cache_dir", folder)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    if eqx_config.EQX_ON_ERROR == "nan":
+        enable_store(Path(folder) / "programs")
+    return Path(folder)
 
 
 class _Slot:

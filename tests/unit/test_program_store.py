@@ -245,9 +245,15 @@ log = logging.getLogger("wingbeat.programs")
 log.setLevel(logging.DEBUG)
 seen = []
 log.addHandler(type("H", (logging.Handler,), {"emit": lambda s, r: seen.append(r.getMessage())})())
-from wingbeat.cli.main import _enable_compilation_cache
-_enable_compilation_cache()
 from wingbeat import programs
+if sys.argv[1] == "cli":
+    from wingbeat.cli.main import _enable_compilation_cache
+    _enable_compilation_cache()
+else:  # the library's switch, as the README's example calls it
+    used = programs.use_cache()
+    assert used == (None if not programs.default_cache_folder() else
+                    __import__("pathlib").Path(programs.default_cache_folder()))
+import jax
 from wingbeat.analysis import crank_orbit
 from wingbeat.cases import CASES
 from wingbeat.design.load import load_design
@@ -255,15 +261,16 @@ model = load_design(CASES["apparatus"].design_path).system
 tr = crank_orbit.simulate(model, 0.05, n_samples=51)
 folder = programs.store_folder()
 print(json.dumps({"folder": None if folder is None else str(folder),
+                  "xla_cache": jax.config.jax_compilation_cache_dir,
                   "loaded": sum("loaded" in m for m in seen), "success": tr.success,
                   "theta": tr.theta.tolist(), "current": tr.current.tolist()}))
 """
 
 
-def _child(cache, mode):
+def _child(cache, mode, switch="cli"):
     env = dict(os.environ, WINGBEAT_CACHE_DIR=str(cache), EQX_ON_ERROR=mode)
-    proc = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True,
-                          text=True, timeout=600)  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", _CHILD, switch], env=env,
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -278,6 +285,24 @@ def test_command_line_stores_solvers_in_nan_mode_only(tmp_path):
     assert first["success"] and second["success"]
     assert first["theta"] == second["theta"] and first["current"] == second["current"]
     assert first["theta"][-1] > 0.1  # the crank has turned: a real trajectory
+    assert first["xla_cache"] == second["xla_cache"] == str(tmp_path)
     raised = _child(tmp_path / "raise", "raise")
     assert raised["folder"] is None and raised["loaded"] == 0
+    assert raised["xla_cache"] == str(tmp_path / "raise")  # XLA's cache is on in both modes
     np.testing.assert_allclose(raised["theta"], first["theta"], rtol=1e-12, atol=1e-15)
+
+
+def test_library_switch_is_the_command_lines(tmp_path):
+    """``use_cache()`` (the README example's first line) turns on what the command line
+    does, in the same folder: a second process loads the first one's programs and gets
+    its trajectory to the bit; with ``WINGBEAT_CACHE_DIR`` empty it turns nothing on."""
+    first, second = _child(tmp_path, "nan", "lib"), _child(tmp_path, "nan", "lib")
+    assert first["folder"] == second["folder"] == str(tmp_path / "programs")
+    assert first["xla_cache"] == str(tmp_path)
+    assert first["loaded"] == 0 and second["loaded"] >= 2
+    assert first["theta"] == second["theta"] and first["current"] == second["current"]
+    off = _child("", "nan", "lib")
+    assert off["folder"] is None and off["xla_cache"] is None and off["loaded"] == 0
+    # the same program, traced in that process (the bits of a stored program's compiled
+    # form may differ from a freshly traced one's)
+    np.testing.assert_allclose(off["theta"], first["theta"], rtol=1e-12, atol=1e-15)

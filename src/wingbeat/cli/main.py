@@ -805,19 +805,14 @@ def _enable_compilation_cache() -> None:
     :func:`console_main`) the solvers' traced programs are kept in its ``programs``
     folder too (:mod:`wingbeat.programs`), so a second run skips tracing them as well;
     under ``raise`` they hold host callbacks, which can be neither cached nor exported.
-    Library use (``import wingbeat``) is unaffected.
+    Library use (``import wingbeat``) is unaffected unless it calls
+    :func:`wingbeat.programs.use_cache`, which this calls.
     """
-    path = os.environ.get("WINGBEAT_CACHE_DIR", str(Path.home() / ".cache" / "wingbeat" / "jax"))
-    if not path:
-        return
-    import jax
+    if not os.environ.get("WINGBEAT_CACHE_DIR", "unset"):
+        return  # off: not even JAX imported for it
+    from wingbeat.programs import use_cache
 
-    jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    if os.environ.get("EQX_ON_ERROR") == "nan":
-        from wingbeat.programs import enable_store
-
-        enable_store(Path(path) / "programs")
+    use_cache()
 
 
 def _crash_log(exc: BaseException) -> Path | None:
