@@ -27,6 +27,8 @@ ratio. Compilation is timed separately (``compile_s``). Implemented so far:
   ``EQX_ON_ERROR=nan`` and in equinox's default ``raise``.
 - ``fast_commands``: ``wingbeat --help``, ``cases`` and ``check CASE`` in fresh processes,
   against a fresh python importing scipy's ``solve_ivp``.
+- ``compile_structures``: tracing, lowering and XLA compilation of each bundled case's
+  steady-state solve in a fresh process, against one solve_ivp period of its model.
 - ``calibration``: the drag-parity and hybrid-actuator calibrations (Levenberg–Marquardt on
   exact steady-state Jacobians) against scipy ``least_squares`` with finite differences,
   each evaluation priced at its solve_ivp cost.
@@ -504,6 +506,106 @@ def bench_fast_commands(quick: bool) -> dict:
 
 
 # ----------------------------------------------------------------------------------------
+# compile time per model structure (issue 13)
+# ----------------------------------------------------------------------------------------
+_COMPILE_PROBE = r"""
+import json, sys, time
+import numpy as np
+from jax import monitoring
+
+PHASES = {"/jax/core/compile/jaxpr_trace_duration": "trace_s",
+          "/jax/core/compile/jaxpr_to_mlir_module_duration": "lower_s",
+          "/jax/core/compile/backend_compile_duration": "xla_compile_s"}
+spent = dict.fromkeys(PHASES.values(), 0.0)
+
+def listen(event, duration, **_):
+    if event in PHASES:
+        spent[PHASES[event]] += duration
+
+monitoring.register_event_duration_secs_listener(listen)
+import jax
+import jax.numpy as jnp
+from scipy.integrate import solve_ivp
+from wingbeat.cases import CASES
+from wingbeat.design.load import load_design
+
+case = sys.argv[1]
+resolved = load_design(CASES[case].design_path)
+if case == "apparatus":
+    from wingbeat.analysis.crank_orbit import crank_steady_state
+    model = resolved.system
+    steady = lambda: crank_steady_state(model)
+    period = float(model.period_guess())
+else:
+    from wingbeat.analysis.periodic import arrays_as_leaves
+    from wingbeat.studies.steady import solve
+    model = arrays_as_leaves(resolved.system)
+    steady = lambda: solve(model, resolved.design.solver)
+    period = float(model.period_guess()) if model.autonomous else float(model.period)
+before = dict(spent)
+t0 = time.perf_counter(); sol = steady(); first = time.perf_counter() - t0
+phases = {k: spent[k] - before[k] for k in spent}
+t0 = time.perf_counter(); sol = steady(); second = time.perf_counter() - t0
+f = jax.jit(lambda t, y: model.vector_field(t, y))
+y0 = np.asarray(model.initial_state(), dtype=float)
+f(0.0, jnp.asarray(y0)).block_until_ready()
+t0 = time.perf_counter()
+y = y0
+for _ in range(3):
+    y = solve_ivp(lambda t, y: np.asarray(f(t, y)), (0.0, period), y, rtol=1e-8,
+                  atol=1e-11).y[:, -1]
+base = (time.perf_counter() - t0) / 3
+print(json.dumps({"first_call_s": first, "solve_s": second, **phases,
+                  "baseline_period_s": base, "states": int(y0.size),
+                  "converged": bool(getattr(sol, "success", True))}))
+"""
+
+
+def bench_compile_structures(quick: bool) -> dict:
+    """Compilation per model structure: each bundled case's steady-state solve (the crank
+    drive's :func:`~wingbeat.analysis.crank_orbit.crank_steady_state` for apparatus,
+    :func:`wingbeat.studies.steady.solve` of the design's system otherwise), in a fresh
+    process with no cache, as a library user meets it (equinox's default
+    ``EQX_ON_ERROR``).
+
+    ``compile_s`` is the first call minus the second; it is split into JAX's own
+    tracing, lowering and XLA-compile durations (``jax.monitoring`` events, summed over
+    the top-level programs). The baseline is one period of the same model's jitted
+    vector field integrated by ``solve_ivp`` at rtol 1e-8 (the mean of the first three
+    from its initial state):
+    ``break_even_periods`` is how many of those periods one compilation costs.
+    ``--quick`` measures apparatus and drag-parity only.
+    """
+    import os
+    import subprocess
+
+    cases = ["apparatus", "drag-parity"] if quick else [
+        "apparatus", "drag-parity", "hybrid-actuator", "mfi-thorax", "tec-free-play"]  # fmt: skip
+    env = dict(os.environ, WINGBEAT_CACHE_DIR="")  # the library never turns a cache on
+    env.pop("EQX_ON_ERROR", None)
+    rows = {}
+    for case in cases:
+        out = subprocess.run([sys.executable, "-c", _COMPILE_PROBE, case], env=env,
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        r["compile_s"] = r["first_call_s"] - r["solve_s"]
+        r["break_even_periods"] = r["compile_s"] / r["baseline_period_s"]
+        rows[case] = r
+    worst = max(rows, key=lambda c: rows[c]["compile_s"])
+    return {
+        "ours_s": rows[worst]["solve_s"],
+        "baseline_s": rows[worst]["baseline_period_s"],
+        "ratio": rows[worst]["baseline_period_s"] / rows[worst]["solve_s"],
+        "compile_s": rows[worst]["compile_s"],
+        "case": worst,
+        "structures": rows,
+        "target": "compilation <= 10 s per model structure (issue 13)",
+        "note": "baseline = one period of solve_ivp on the jitted vector field; ours = one "
+        "steady-state solve after compilation",
+    }
+
+
+# ----------------------------------------------------------------------------------------
 # calibrations (issue 17)
 # ----------------------------------------------------------------------------------------
 #: the derivative-free simplex's fits before issue 17 (docs/cases/*.md, the files' values):
@@ -667,6 +769,7 @@ BENCHMARKS = {
     "monte_carlo": bench_monte_carlo,
     "cli_cold_warm": bench_cli_cold_warm,
     "fast_commands": bench_fast_commands,
+    "compile_structures": bench_compile_structures,
     "calibration": bench_calibration,
     "sensitivity": bench_sensitivity,
 }
