@@ -151,7 +151,7 @@ def deferred_layout():
     laid out, and :func:`save` lays each out once, for what it holds by then. For a
     caller that adds to the figures before it saves them (the command line adds a
     case's citation under each): the layout made in the figure function would be made
-    again (apparatus: 22 layout passes -> 12). Scoped like ``rc_context``: it changes
+    again (apparatus: 22 layout passes -> 11). Scoped like ``rc_context``: it changes
     nothing outside the block, and a figure drawn outside it is laid out as usual."""
     token = _DEFERRED.set(True)
     try:
