@@ -808,8 +808,8 @@ def _enable_compilation_cache() -> None:
     Library use (``import wingbeat``) is unaffected unless it calls
     :func:`wingbeat.programs.use_cache`, which this calls.
     """
-    if not os.environ.get("WINGBEAT_CACHE_DIR", "unset"):
-        return  # off: not even JAX imported for it
+    if os.environ.get("WINGBEAT_CACHE_DIR") == "":
+        return  # turned off: not even JAX imported for it
     from wingbeat.programs import use_cache
 
     use_cache()
