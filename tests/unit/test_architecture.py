@@ -28,6 +28,8 @@ LAYERS = {
     "toml_file": 0,
     "problem_file": 0,
     "programs": 0,  # the store of traced programs (imports only jax and equinox)
+    "xp": 0,  # the array namespace for numbers, CasADi symbols and JAX arrays
+    "engine": 0,  # the CasADi + SUNDIALS engine (numpy, casadi only)
     "geometry": 1,
     "aero": 1,
     "mechanisms": 1,

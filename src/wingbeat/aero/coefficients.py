@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 import equinox as eqx
-import jax.numpy as jnp
 
+from wingbeat import xp
 from wingbeat.errors import ParameterError
 
 
@@ -31,23 +31,23 @@ class CoefficientModel(eqx.Module):
 
     def lift(self, alpha):
         """Lift coefficient [-] at angle of attack ``alpha`` [rad] (odd in α)."""
-        a = jnp.abs(alpha)
-        return jnp.sign(alpha) * self._lift_pos(a)
+        a = xp.abs(alpha)
+        return xp.sign(alpha) * self._lift_pos(a)
 
     def drag(self, alpha):
         """Drag coefficient [-] at angle of attack ``alpha`` [rad] (even in α)."""
-        return self._drag_pos(jnp.abs(alpha))
+        return self._drag_pos(xp.abs(alpha))
 
     def normal(self, alpha):
         """Normal-force coefficient [-], perpendicular to the wing plane (odd in α)."""
-        a = jnp.abs(alpha)
-        cn = self._lift_pos(a) * jnp.cos(a) + self._drag_pos(a) * jnp.sin(a)
-        return jnp.sign(alpha) * cn
+        a = xp.abs(alpha)
+        cn = self._lift_pos(a) * xp.cos(a) + self._drag_pos(a) * xp.sin(a)
+        return xp.sign(alpha) * cn
 
     def tangential(self, alpha):
         """Tangential (chordwise) coefficient [-], positive toward the leading edge."""
-        a = jnp.abs(alpha)
-        return self._lift_pos(a) * jnp.sin(a) - self._drag_pos(a) * jnp.cos(a)
+        a = xp.abs(alpha)
+        return self._lift_pos(a) * xp.sin(a) - self._drag_pos(a) * xp.cos(a)
 
     def _lift_pos(self, a):  # pragma: no cover - abstract
         raise NotImplementedError
@@ -71,16 +71,16 @@ class NormalForceSine(CoefficientModel):
         _check_coefficient("a_N", self.a_N, positive=True)
 
     def normal(self, alpha):
-        return self.a_N * jnp.sin(alpha)
+        return self.a_N * xp.sin(alpha)
 
     def _lift_pos(self, a):
-        return self.a_N * jnp.sin(a) * jnp.cos(a)
+        return self.a_N * xp.sin(a) * xp.cos(a)
 
     def _drag_pos(self, a):
-        return self.a_N * jnp.sin(a) ** 2
+        return self.a_N * xp.sin(a) ** 2
 
     def tangential(self, alpha):
-        return jnp.zeros_like(jnp.asarray(alpha, dtype=float))
+        return xp.zeros_like(xp.asarray(alpha, dtype=float))
 
 
 class Dickinson1999(CoefficientModel):
@@ -92,10 +92,10 @@ class Dickinson1999(CoefficientModel):
     """
 
     def _lift_pos(self, a):
-        return 0.225 + 1.58 * jnp.sin(jnp.deg2rad(2.13 * jnp.rad2deg(a) - 7.20))
+        return 0.225 + 1.58 * xp.sin(xp.deg2rad(2.13 * xp.rad2deg(a) - 7.20))
 
     def _drag_pos(self, a):
-        return 1.92 - 1.55 * jnp.cos(jnp.deg2rad(2.04 * jnp.rad2deg(a) - 9.82))
+        return 1.92 - 1.55 * xp.cos(xp.deg2rad(2.04 * xp.rad2deg(a) - 9.82))
 
 
 class Sin2Alpha(CoefficientModel):
@@ -117,10 +117,10 @@ class Sin2Alpha(CoefficientModel):
             _check_coefficient(name, getattr(self, name))
 
     def _lift_pos(self, a):
-        return self.A * jnp.sin(2.0 * a)
+        return self.A * xp.sin(2.0 * a)
 
     def _drag_pos(self, a):
-        return self.B - self.C * jnp.cos(2.0 * a)
+        return self.B - self.C * xp.cos(2.0 * a)
 
 
 def wang2004() -> Sin2Alpha:

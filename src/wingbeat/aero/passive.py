@@ -35,9 +35,9 @@ kinetic energy to the wing's, so it enters the mass matrix (:mod:`wingbeat.aero.
 from __future__ import annotations
 
 import equinox as eqx
-import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel, whitney_wood2010
 from wingbeat.aero.quasi_steady import RHO_AIR
@@ -68,7 +68,7 @@ class LinearCenterOfPressure(eqx.Module):
 
     def __call__(self, alpha):
         """``d̂_cp`` [-] at angle of attack ``alpha`` [rad]."""
-        return self.slope * jnp.abs(alpha) + self.offset
+        return self.slope * xp.abs(alpha) + self.offset
 
 
 def _flow(omega_W):
@@ -76,10 +76,10 @@ def _flow(omega_W):
     wy, wz = omega_W[..., 1], omega_W[..., 2]
     big2 = wy**2 + wz**2
     safe = big2 > 1e-60
-    wy_s = jnp.where(safe, jnp.abs(wy), 1.0)
-    wz_s = jnp.where(safe, jnp.abs(wz), 0.0)
-    alpha = jnp.where(safe, jnp.arctan2(wy_s, wz_s), 0.0)
-    return big2, alpha, jnp.sign(wy), jnp.sign(wz)
+    wy_s = xp.where(safe, xp.abs(wy), 1.0)
+    wz_s = xp.where(safe, xp.abs(wz), 0.0)
+    alpha = xp.where(safe, xp.arctan2(wy_s, wz_s), 0.0)
+    return big2, alpha, xp.sign(wy), xp.sign(wz)
 
 
 class PassiveAeroIntegrals(eqx.Module):
@@ -221,14 +221,14 @@ class LumpedPassiveAero(eqx.Module):
         ct = s_z * self.coefficients.tangential(alpha)
         dcp = self.center_of_pressure(alpha)
         wx = omega_W[..., 0]
-        rd = -0.5 * self.rho * self.rotational_damping * wx * jnp.abs(wx)
+        rd = -0.5 * self.rho * self.rotational_damping * wx * xp.abs(wx)
         f_y = q * ct * g.cr2
         f_z = q * cn * g.cr2 + rd * g.rd_force
         m_x = q * cn * (g.c_le_r2 + dcp * g.c2r2) + rd * g.rd_hinge
         m_y = -q * cn * g.cr3 - rd * g.rd_span
         m_z = q * ct * g.cr3
-        zero = jnp.zeros_like(f_y)
-        return jnp.stack([zero, f_y, f_z], -1), jnp.stack([m_x, m_y, m_z], -1)
+        zero = xp.zeros_like(f_y)
+        return xp.stack([zero, f_y, f_z], -1), xp.stack([m_x, m_y, m_z], -1)
 
 
 def chord_nodes(le, c, n_chord: int):
@@ -253,9 +253,9 @@ def rotational_damping_strips(model, omega_x):
     unit area over the chord (``model``: ``y_nodes``, ``y_weights``, ``w``, ``rho``,
     ``rotational_damping``)."""
     vn = omega_x * model.y_nodes
-    p = -0.5 * model.rho * model.rotational_damping * vn * jnp.abs(vn)
-    dfz = jnp.sum(p * model.y_weights, axis=1) * model.w
-    mx = jnp.sum(p * model.y_nodes * model.y_weights, axis=1) * model.w
+    p = -0.5 * model.rho * model.rotational_damping * vn * xp.abs(vn)
+    dfz = xp.sum(p * model.y_weights, axis=1) * model.w
+    mx = xp.sum(p * model.y_nodes * model.y_weights, axis=1) * model.w
     return dfz, mx
 
 
@@ -277,12 +277,12 @@ class StripPassiveAero(eqx.Module):
     coefficients, center_of_pressure, rotational_damping, rho : as :class:`LumpedPassiveAero`.
     """
 
-    r: jnp.ndarray
-    c: jnp.ndarray
-    le: jnp.ndarray
-    w: jnp.ndarray
-    y_nodes: jnp.ndarray
-    y_weights: jnp.ndarray
+    r: np.ndarray
+    c: np.ndarray
+    le: np.ndarray
+    w: np.ndarray
+    y_nodes: np.ndarray
+    y_weights: np.ndarray
     coefficients: CoefficientModel
     center_of_pressure: LinearCenterOfPressure
     rotational_damping: float
@@ -301,8 +301,8 @@ class StripPassiveAero(eqx.Module):
         _check_coefficients(rotational_damping, rho)
         r, c, w = planform.span_nodes(n_span)
         le = np.asarray(planform.leading_edge(r), dtype=float)
-        self.r, self.c, self.le, self.w = (jnp.asarray(v) for v in (r, c, le, w))
-        self.y_nodes, self.y_weights = (jnp.asarray(v) for v in chord_nodes(le, c, n_chord))
+        self.r, self.c, self.le, self.w = (xp.asarray(v) for v in (r, c, le, w))
+        self.y_nodes, self.y_weights = (xp.asarray(v) for v in chord_nodes(le, c, n_chord))
         self.coefficients = coefficients if coefficients is not None else whitney_wood2010()
         self.center_of_pressure = center_of_pressure or LinearCenterOfPressure()
         self.rotational_damping = float(rotational_damping)
@@ -315,8 +315,8 @@ class StripPassiveAero(eqx.Module):
 
     def loads_from_omega(self, omega_W):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each shape (3,)."""
-        f, m = self.strip_loads(jnp.broadcast_to(omega_W, (self.r.shape[0], 3)))
-        return jnp.sum(f, axis=0), jnp.sum(m, axis=0)
+        f, m = self.strip_loads(xp.broadcast_to(omega_W, (self.r.shape[0], 3)))
+        return xp.sum(f, axis=0), xp.sum(m, axis=0)
 
     def strip_loads(self, omega_S, z=None):
         """Each strip's ``(force, moment)`` [N], [N m], (n, 3) each, in its own wing axes
@@ -341,14 +341,14 @@ def strip_loads(model, omega_S, induced=None):
         u_z = u_z - induced
     u2 = u_y**2 + u_z**2
     safe = u2 > 1e-60
-    alpha = jnp.where(safe, jnp.arctan2(jnp.where(safe, jnp.abs(u_z), 1.0),
-                                        jnp.where(safe, jnp.abs(u_y), 0.0)), 0.0)  # fmt: skip
+    alpha = xp.where(safe, xp.arctan2(xp.where(safe, xp.abs(u_z), 1.0),
+                                        xp.where(safe, xp.abs(u_y), 0.0)), 0.0)  # fmt: skip
     q = 0.5 * model.rho * u2 * c * model.w  # dynamic pressure × strip area
-    dfz = -jnp.sign(u_z) * q * model.coefficients.normal(alpha)
-    dfy = jnp.sign(u_y) * q * model.coefficients.tangential(alpha)
+    dfz = -xp.sign(u_z) * q * model.coefficients.normal(alpha)
+    dfy = xp.sign(u_y) * q * model.coefficients.tangential(alpha)
     y_cp = model.le + model.center_of_pressure(alpha) * c
     dfz_rd, mx_rd = rotational_damping_strips(model, omega_S[:, 0][:, None])
     fz = dfz + dfz_rd
-    force = jnp.stack([jnp.zeros_like(dfy), dfy, fz], -1)
-    moment = jnp.stack([y_cp * dfz + mx_rd, -r * fz, r * dfy], -1)
+    force = xp.stack([xp.zeros_like(dfy), dfy, fz], -1)
+    moment = xp.stack([y_cp * dfz + mx_rd, -r * fz, r * dfy], -1)
     return force, moment

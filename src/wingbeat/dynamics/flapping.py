@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.aero.added_mass import added_mass_of
 from wingbeat.aero.motion import WingMotion
 from wingbeat.aero.motion import n_states as aero_states
@@ -105,7 +106,7 @@ class SinusoidalVoltage(eqx.Module):
 
     def __call__(self, t):
         """Voltage [V] at time ``t`` [s]."""
-        return self.offset + self.amplitude * jnp.sin(2 * jnp.pi * self.frequency * t + self.phase)
+        return self.offset + self.amplitude * xp.sin(2 * xp.pi * self.frequency * t + self.phase)
 
     @property
     def period(self):
@@ -197,13 +198,13 @@ class DragParityKinematics(Kinematics):
 
     def _inputs(self, q):
         if self.reduced:
-            return q[0], jnp.zeros_like(q[0]), q[1], q[2]
+            return q[0], xp.zeros_like(q[0]), q[1], q[2]
         return q[0], q[1], q[2], q[3]
 
     def wing_angles(self, q):
         x, q2, psi_l, psi_r = self._inputs(q)
         phi = self.transmission.stroke_angles(x, q2)
-        return jnp.stack([jnp.stack([phi[0], psi_l]), jnp.stack([phi[1], psi_r])])
+        return xp.stack([xp.stack([phi[0], psi_l]), xp.stack([phi[1], psi_r])])
 
     def actuator_deflections(self, q):
         return q[:1]

@@ -30,6 +30,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
+
 __all__ = [
     "MIRROR_Y",
     "R_BS_RIGHT",
@@ -45,19 +47,19 @@ __all__ = [
 
 def rot_x(a):
     """Rotation matrix about x by angle ``a`` [rad], shape (..., 3, 3)."""
-    c, s = jnp.cos(a), jnp.sin(a)
-    o, z = jnp.ones_like(c), jnp.zeros_like(c)
-    return jnp.stack(
-        [jnp.stack([o, z, z], -1), jnp.stack([z, c, -s], -1), jnp.stack([z, s, c], -1)], -2
+    c, s = xp.cos(a), xp.sin(a)
+    o, z = xp.ones_like(c), xp.zeros_like(c)
+    return xp.stack(
+        [xp.stack([o, z, z], -1), xp.stack([z, c, -s], -1), xp.stack([z, s, c], -1)], -2
     )
 
 
 def rot_z(a):
     """Rotation matrix about z by angle ``a`` [rad], shape (..., 3, 3)."""
-    c, s = jnp.cos(a), jnp.sin(a)
-    o, z = jnp.ones_like(c), jnp.zeros_like(c)
-    return jnp.stack(
-        [jnp.stack([c, -s, z], -1), jnp.stack([s, c, z], -1), jnp.stack([z, z, o], -1)], -2
+    c, s = xp.cos(a), xp.sin(a)
+    o, z = xp.ones_like(c), xp.zeros_like(c)
+    return xp.stack(
+        [xp.stack([c, -s, z], -1), xp.stack([s, c, z], -1), xp.stack([z, z, o], -1)], -2
     )
 
 
@@ -74,7 +76,7 @@ def stroke_rotation(phi, psi):
     ----------
     phi : stroke angle [rad]; psi : rotation (hinge) angle [rad]; any matching shapes.
     """
-    return rot_z(phi) @ rot_x(-jnp.pi / 2 + psi)
+    return rot_z(phi) @ rot_x(-xp.pi / 2 + psi)
 
 
 def _vee(skew):

@@ -37,6 +37,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.concrete import concrete
 from wingbeat.errors import AssemblyError, ParameterError
 
@@ -55,14 +56,14 @@ FLEXURE_NAMES = (
 
 def _side(x, q2, b, d, ell):
     """Crank angle φ and coupler angle γ of the right side for inputs (x, q2)."""
-    ex, ey = x + b * jnp.sin(q2), b * jnp.cos(q2)
+    ex, ey = x + b * xp.sin(q2), b * xp.cos(q2)
     px, py = d - ex, (b - ell) - ey  # G − E
-    rho = jnp.sqrt(px**2 + py**2)
+    rho = xp.sqrt(px**2 + py**2)
     k = (d**2 - ell**2 - rho**2) / (2 * ell)
     cosarg = k / rho
-    phi = jnp.arctan2(px, py) - jnp.arccos(jnp.clip(cosarg, -1.0, 1.0))
-    cx, cy = d + ell * jnp.sin(phi), (b - ell) + ell * jnp.cos(phi)
-    gamma = jnp.arctan2(cy - ey, cx - ex)
+    phi = xp.arctan2(px, py) - xp.arccos(xp.clip(cosarg, -1.0, 1.0))
+    cx, cy = d + ell * xp.sin(phi), (b - ell) + ell * xp.cos(phi)
+    gamma = xp.arctan2(cy - ey, cx - ex)
     return phi, gamma, cosarg
 
 
@@ -108,12 +109,12 @@ class BalanceBarDifferential(eqx.Module):
     def stroke_angles(self, x, q2):
         """``(φ_L, φ_R)`` [rad] for actuator deflection ``x`` [m] and bar rotation ``q2`` [rad]."""
         phi_l, phi_r, *_ = self._geometry(x, q2)
-        return jnp.stack([phi_l, phi_r])
+        return xp.stack([phi_l, phi_r])
 
     def flexure_deflections(self, x, q2):
         """Deflections of the seven flexures [rad], ordered as :data:`FLEXURE_NAMES`."""
         phi_l, phi_r, gam_l, gam_r, _, _ = self._geometry(x, q2)
-        return jnp.stack([q2, gam_r + q2, -phi_r - gam_r, phi_r, gam_l - q2, -phi_l - gam_l, phi_l])
+        return xp.stack([q2, gam_r + q2, -phi_r - gam_r, phi_r, gam_l - q2, -phi_l - gam_l, phi_l])
 
     def jacobian(self, x, q2):
         """``∂(φ_L, φ_R)/∂(x, q2)``, shape (2, 2) [rad/m, -]."""
@@ -143,7 +144,7 @@ class BalanceBarDifferential(eqx.Module):
         xs = np.linspace(*concrete(x_range), n)
         qs = np.linspace(*concrete(q2_range), n)
         X, Q = np.meshgrid(xs, qs, indexing="ij")
-        *_, c_l, c_r = jax.vmap(self._geometry)(jnp.asarray(X.ravel()), jnp.asarray(Q.ravel()))
+        *_, c_l, c_r = self._geometry(X.ravel(), Q.ravel())  # numpy, elementwise
         worst = np.maximum(np.abs(concrete(c_l)), np.abs(concrete(c_r)))
         bad = np.flatnonzero(worst > 1.0 - margin)
         if bad.size:
