@@ -422,7 +422,7 @@ def _t(x) -> str:
     """A time [s] with 3 significant digits, in ms below 1 s."""
     if x is None:
         return "—"
-    return f"{x:.3g} s" if x >= 1 else f"{x * 1e3:.3g} ms"
+    return f"{x:.3g} s" if x >= 0.9995 else f"{x * 1e3:.3g} ms"
 
 
 def _us(x) -> str:
@@ -447,10 +447,11 @@ def table(res: dict) -> str:
     rows = []
 
     def row(what, value, r="", how=""):
-        rows.append(f"| {what} | {value} | {r} | {how} |")
+        cells = (str(c).replace("|", "\\|") for c in (what, value, r, how))
+        rows.append("| " + " | ".join(cells) + " |")
 
     b = res["build"]
-    fresh = f"median of {n} fresh processes"
+    fresh = f"median of {n} fresh processes" if n > 1 else "one fresh process"
     row("import casadi (numpy already imported)", _t(_med(b, "casadi_import_s")), "", fresh)
     row("import wingbeat's engine + equations (JAX included)",
         _t(_med(b, "wingbeat_import_s")), "", fresh)  # fmt: skip
@@ -470,9 +471,10 @@ def table(res: dict) -> str:
         _us(_med(rc, "map_per_eval_us")), "", "no Python per evaluation")  # fmt: skip
     jit = res.get("casadi_jit", {})
     if "rhs" in jit:
-        row("rhs, CasADi jit, numpy inputs", _us(_med(jit, "rhs", "numpy_us")), "", inproc)
+        row("rhs, CasADi jit, numpy inputs", _us(_med(jit, "rhs", "numpy_us")), "",
+            inproc + " of 2000 calls")  # fmt: skip
         row("rhs, CasADi jit, `rhs.call([DM…])`", _us(_med(jit, "rhs", "dm_call_us")), "",
-            inproc)  # fmt: skip
+            inproc + " of 5000 calls")  # fmt: skip
     row("rhs, JAX jitted `s.vector_field`, JAX array + `block_until_ready`",
         _us(_med(rj, "jax_array_us")), "", inproc + " of 2000 calls")  # fmt: skip
     row("rhs, JAX jitted `s.vector_field`, numpy in and out", _us(_med(rj, "numpy_us")), "",
@@ -494,7 +496,7 @@ def table(res: dict) -> str:
 
     if "error" in jit:
         row("CasADi jit=True", "**failed**", "",
-            f"at {jit.get('stage')}: {jit['error'].splitlines()[-1][:300]}")  # fmt: skip
+            f"at {jit.get('stage')}: {' '.join(jit['error'].split())[-300:]}")  # fmt: skip
     one = "one fresh process"
     for what, key, how in (
         ("CasADi jit: `flapping_equations(s, jit=True)` build", "build_s", one),
@@ -510,7 +512,7 @@ def table(res: dict) -> str:
     if "jax" in res:
         j = res["jax"]
         errs = [r["error"] for r in res["jax_rounds"] if "error" in r]
-        how = f"median of {n} fresh processes" + (f"; {len(errs)} failed" if errs else "")
+        how = fresh + (f"; {len(errs)} failed: {errs[0][-200:]}" if errs else "")
         for what, key in (("JAX `solve`, first call (trace + compile + solve)", "first_call_s"),
                           ("JAX `solve`, second call", "second_call_s"),
                           ("JAX compilation (first − second)", "compile_s")):  # fmt: skip
@@ -529,14 +531,17 @@ def table(res: dict) -> str:
     for name, label in (("casadi_vm", "CasADi VM"), ("casadi_jit", "CasADi jit"),
                         ("jax", "JAX (Tsit5)")):  # fmt: skip
         if name in acc:
-            errs = ", ".join(f"{acc[name][k]:.2g} (ref {k})" for k in ref_keys)
-            extra = (
-                f"; vs CasADi VM {acc[name]['casadi_vm']:.2g}" if "casadi_vm" in acc[name] else ""
-            )
-            row(f"accuracy: {label} orbit at rtol {RTOL:g}", errs, "",
-                "max over components of max |Δ| / max |ref|" + extra)  # fmt: skip
+            vals = ", ".join(f"{acc[name][k]:.3g} (ref {k})" for k in ref_keys)
+            vm_diff = acc[name].get("casadi_vm")
+            extra = "" if vm_diff is None else f"; vs CasADi VM {vm_diff:.3g}"
+            row(f"accuracy: {label} orbit at rtol {RTOL:g}", vals, "",
+                "max over components of max_t abs(Δ) / max_t abs(ref)" + extra)  # fmt: skip
     k1, k2 = ref_keys
-    row(f"accuracy: reference {k1} vs {k2}", f"{acc[f'reference {k1}'][k2]:.2g}", "", "")
+    row(f"accuracy: reference {k1} vs {k2}", f"{acc[f'reference {k1}'][k2]:.3g}", "", "")
+    mults = [f"CasADi VM {vm['steady']['max_floquet_modulus']:.6f}"]
+    if res.get("jax_rounds") and "max_floquet_modulus" in res["jax_rounds"][0]:
+        mults.append(f"JAX {res['jax_rounds'][0]['max_floquet_modulus']:.6f}")
+    row("largest Floquet multiplier modulus", ", ".join(mults), "", "")
 
     head = ["| measurement | value | in baseline periods | how |", "|---|---|---|---|"]
     la0, la1 = res["load_average_start"], res["load_average_end"]

@@ -31,7 +31,7 @@ import numpy as np
 
 from wingbeat import xp
 from wingbeat.aero.motion import WingMotion
-from wingbeat.dynamics.wing_kinematics import stroke_rotation
+from wingbeat.dynamics.wing_kinematics import MIRROR_Y, R_BS_RIGHT, stroke_rotation
 from wingbeat.engine.linalg import constrained_solve, spd_solve
 from wingbeat.engine.ode import OdeEquations
 from wingbeat.engine.tree import parameters, structure_key, symbolic_twin
@@ -57,7 +57,32 @@ def _vee(S: ca.SX) -> ca.SX:
     return ca.vertcat(S[2, 1], S[0, 2], S[1, 0])
 
 
+def _ported_classes() -> set:
+    """The component classes whose equations are written with :mod:`wingbeat.xp` and
+    checked against the JAX systems (tests/unit/test_engine*.py). A port adds its
+    classes here when its test passes."""
+    from wingbeat.actuators.piezo import LinearPiezoActuator
+    from wingbeat.aero.passive import LumpedPassiveAero
+    from wingbeat.dynamics.flapping import (
+        ConstantVoltage,
+        DragParityKinematics,
+        FlappingSystem,
+        SinusoidalVoltage,
+        StrokeLock,
+    )
+
+    return {FlappingSystem, DragParityKinematics, StrokeLock, LumpedPassiveAero,
+            LinearPiezoActuator, SinusoidalVoltage, ConstantVoltage}  # fmt: skip
+
+
 def _check_ported(system) -> None:
+    ported = _ported_classes()
+    parts = [system, system.kinematics, system.constraint, *system.actuators, *system.drives,
+             *(w.aero for w in system.wings)]  # fmt: skip
+    for part in parts:
+        if part is not None and type(part) not in ported:
+            raise NotPorted(f"{type(part).__name__} (its equations are not written for the "
+                            "CasADi engine yet)")  # fmt: skip
     if system.n_aero_states:
         raise NotPorted("aerodynamic models with internal states (Peters inflow)")
     if system.has_added_mass:
@@ -143,13 +168,15 @@ def _build(system, jit: bool) -> OdeEquations:
         for k, (act, drive) in enumerate(zip(twin.actuators, twin.drives, strict=True))
     ])  # fmt: skip
     Qgen = ca.jacobian(x, q).T @ forces
+    aero_W = {}  # wing -> (force_W, moment_W) SX, for the outputs
     for i, wing in enumerate(twin.wings):
         if wing.aero is None:
             continue
         ai, adi = angles[i], xp.from_sx(ad[2 * i : 2 * i + 2], (2,))
         R = np.asarray(stroke_rotation(ai[0], ai[1]), dtype=object)
         motion = WingMotion(ai[0], ai[1], adi[0], adi[1], xp.from_sx(omegas[i], (3,)), R)
-        _, moment_W = wing.aero.loads(motion)
+        force_W, moment_W = wing.aero.loads(motion)
+        aero_W[i] = (xp.to_sx(force_W), xp.to_sx(moment_W))
         Qgen = Qgen + ca.jacobian(omegas[i], qd).T @ xp.to_sx(moment_W)
 
     # Lagrange's equations
@@ -171,8 +198,36 @@ def _build(system, jit: bool) -> OdeEquations:
     y = ca.vertcat(q, qd)
     ydot = ca.vertcat(qd, qdd)
     names = system.state_names
-    outputs = {"multiplier": lam, "kinetic_energy": T, "potential_energy": V}
+    outputs = {"multiplier": lam, "kinetic_energy": T, "potential_energy": V,
+               "wing_angles": a, "actuator_forces": forces}  # fmt: skip
+    outputs.update(_body_loads(system, twin, angles, omegas, aero_W, q, qd, y, ydot))
     eq = OdeEquations(t=t, y=y, p=p, ydot=ydot, state_names=tuple(names),
                       parameter_names=params.names, outputs=outputs, jit=jit,
                       build_seconds=time.perf_counter() - t_start)  # fmt: skip
     return eq
+
+
+def _body_loads(system, twin, angles, omegas, aero_W, q, qd, y, ydot) -> dict:
+    """The loads of the wings on the airframe as outputs (body axes B), each (n_wings · 3,)
+    row-major: ``force_B``, ``torque_B`` (aerodynamic + inertial reaction ``−m a_cm`` and
+    ``−dH/dt``, ``H = R_SW I_W ω_W`` about the wing-frame origin), ``aero_force_B`` and
+    ``aero_torque_B`` — as :meth:`FlappingSystem.body_loads`, left wings mirrored."""
+    right, mirror = ca.DM(R_BS_RIGHT), ca.DM(MIRROR_Y)
+    out = {k: [] for k in ("force_B", "torque_B", "aero_force_B", "aero_torque_B")}
+    for i, wing in enumerate(twin.wings):
+        R = _matrix(stroke_rotation(angles[i, 0], angles[i, 1]))
+        h = R @ (_matrix(wing.inertia_W) @ omegas[i])
+        h_dot = ca.jtimes(h, y, ydot)
+        v_cm = ca.jtimes(R @ xp.to_sx(wing.center_W), q, qd)
+        a_cm = ca.jtimes(v_cm, y, ydot)
+        f_W, m_W = aero_W.get(i, (ca.SX.zeros(3), ca.SX.zeros(3)))
+        aero_f, aero_m = R @ f_W, R @ m_W
+        loads_S = {"force_B": (aero_f - xp.to_sx(wing.mass) * a_cm, False),
+                   "torque_B": (aero_m - h_dot, True), "aero_force_B": (aero_f, False),
+                   "aero_torque_B": (aero_m, True)}  # fmt: skip
+        for key, (v, pseudo) in loads_S.items():
+            vb = right @ v
+            if system.sides[i] < 0:
+                vb = mirror @ vb * (-1.0 if pseudo else 1.0)
+            out[key].append(vb)
+    return {k: ca.vertcat(*v) for k, v in out.items()}

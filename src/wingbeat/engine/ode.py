@@ -153,6 +153,12 @@ class OdeEquations:
 
     # -- integrators on the normalised time ---------------------------------------------
     def _scaled_dae(self, variational: bool):
+        key = ("scaled", variational)
+        if key not in self._cache:
+            self._cache[key] = self._build_scaled_dae(variational)
+        return self._cache[key]
+
+    def _build_scaled_dae(self, variational: bool):
         tau = ca.SX.sym("tau")
         T = ca.SX.sym("T")
         f = ca.substitute(self.ydot, self.t, tau * T) * T
@@ -164,6 +170,27 @@ class OdeEquations:
             x = ca.vertcat(self.y, ca.vec(Phi))
             ode = ca.vertcat(f, ca.vec(J @ Phi))
         return {"x": x, "p": ca.vertcat(self.p, T), "t": tau, "ode": ode}
+
+    def _dae(self, variational: bool):
+        """The scaled DAE for CVODES: SX expressions, or with ``jit`` one compiled C
+        function (only the right-hand side is compiled; CVODES's Adams method needs no
+        Jacobian, and BDF's comes from CasADi's AD of it on the virtual machine)."""
+        dae = self._scaled_dae(variational)
+        fopts = self._function_options()
+        if not fopts:
+            return dae
+        key = ("dae", variational)
+        if key not in self._cache:
+            t0 = time.perf_counter()
+            empty = ca.SX(0, 1)
+            self._cache[key] = ca.Function(
+                "dae_variational" if variational else "dae",
+                [dae["t"], dae["x"], empty, dae["p"], empty],
+                [dae["ode"], empty, empty, empty], ca.dyn_in(), ca.dyn_out(), fopts,
+            )  # fmt: skip
+            log.info("compiled the %s equations to C in %.1f s",
+                     "variational" if variational else "state", time.perf_counter() - t0)  # fmt: skip
+        return self._cache[key]
 
     def flow(self, grid: tuple[float, ...], variational: bool = False,
              settings: IntegratorSettings | None = None) -> ca.Function:  # fmt: skip
@@ -177,12 +204,8 @@ class OdeEquations:
         key = ("flow", tuple(float(g) for g in grid), variational, settings)
         if key not in self._cache:
             t0 = time.perf_counter()
-            opts = settings.options()
-            fopts = self._function_options()
-            if fopts:
-                opts = {**opts, **fopts}
             self._cache[key] = ca.integrator(
-                "flow", "cvodes", self._scaled_dae(variational), 0.0, list(key[1]), opts
+                "flow", "cvodes", self._dae(variational), 0.0, list(key[1]), settings.options()
             )
             log.debug("built a CVODES integrator in %.3f s", time.perf_counter() - t0)
         return self._cache[key]

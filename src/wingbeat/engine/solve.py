@@ -74,6 +74,8 @@ class Orbit(_Status):
     residual : ``max |Φ_T(y₀) − y₀| / scale`` at the solution [-]
     success, message; iterations : Newton steps; jacobians : monodromies computed
     y_guess, parameters, settings, transient_periods : the inputs
+    transient_run : periods of transient integrated (fewer than ``transient_periods``
+        when the return map converged before: its last period closed within ``tol``)
     timings : seconds spent per stage (``transient``, ``newton``, ``samples``)
     """
 
@@ -94,6 +96,7 @@ class Orbit(_Status):
     transient_periods: int
     timings: dict = field(default_factory=dict)
     autonomous: bool = False
+    transient_run: int = 0
 
     @property
     def stable(self) -> bool:
@@ -182,6 +185,9 @@ def simulate(eq: OdeEquations, y0, t_end: float, p, n_samples: int = 2001,
                       y0=y0, parameters=p, settings=settings)  # fmt: skip
 
 
+_CHUNK = 4  # transient periods per integrator call (16 samples each)
+
+
 def _scale(samples, floor=1e-3):
     mag = np.max(np.abs(samples), axis=0)
     return np.maximum(mag, floor * np.max(mag) + 1e-30)
@@ -205,7 +211,8 @@ def periodic_steady_state(
     eq : the structure's equations; period : forcing period [s], > 0
     p : (n_p,) parameter values [SI]
     y_guess : (m,) start of the transient at t = 0 [SI] (default: zeros, at rest)
-    transient_periods : whole periods integrated before Newton (0: Newton from
+    transient_periods : at most this many whole periods integrated before Newton,
+        stopping early once a period closes on itself within ``tol`` (0: Newton from
         ``y_guess``, a warm start)
     n_samples : samples of the orbit over one period, both ends included (≥ 2)
     settings : CVODES tolerances
@@ -240,30 +247,35 @@ def periodic_steady_state(
                      y_guess=y_guess, parameters=p, settings=settings,
                      transient_periods=int(transient_periods), timings=timings)  # fmt: skip
 
-    # 1. transient; its last period sets Newton's scale
+    # 1. transient, in chunks of whole periods sampled 16 times each; the last period
+    # sets Newton's scale, and the transient stops early once that period closes on
+    # itself within tol (the return map has converged: Newton has nothing left to do)
     t0 = time.perf_counter()
-    y = y_guess
+    y, done, settled, scale = y_guess, 0, False, None
     n_tr = int(transient_periods)
-    if n_tr > 1:
-        out, why = _integrate(eq.flow((float(n_tr - 1),), False, settings), y, pT)
+    while True:
+        k = min(_CHUNK, n_tr - done) if n_tr > 0 else 1
+        grid = tuple(np.arange(1, 16 * k + 1) / 16.0)
+        out, why = _integrate(eq.flow(grid, False, settings), y, pT)
         if out is None:
             return failed(f"transient {why}")
-        y = out[:, -1]
-    last = eq.flow(tuple(np.linspace(0.0, 1.0, 17)[1:]), False, settings)
-    out, why = _integrate(last, y, pT)
-    if out is None:
-        return failed(f"transient {why}")
-    scale = _scale(np.vstack([y, out.T]))
-    y = out[:, -1] if n_tr >= 1 else y
+        start = y if k == 1 else out[:, -17]
+        scale = _scale(np.vstack([start, out[:, -16:].T]))
+        if n_tr == 0:  # a warm start: Newton from y_guess itself
+            break
+        y, done = out[:, -1], done + k
+        if np.max(np.abs(y - start) / scale) < tol:
+            settled = True
+            break
+        if done >= n_tr:
+            break
     timings["transient"] = time.perf_counter() - t0
 
     # 2. Newton on the scaled return map, Jacobian reused while it contracts fast
     t0 = time.perf_counter()
-    one = eq.flow((1.0,), False, settings)
-    var = eq.flow((1.0,), True, settings)
     jac, iters, jacs, prev = None, 0, 0, np.inf
-    while True:
-        out, why = _integrate(one, y, pT)
+    while not settled:
+        out, why = _integrate(eq.flow((1.0,), False, settings), y, pT)
         if out is None:
             return failed(f"shooting {why}", iters=iters, jacs=jacs)
         r = (out[:, -1] - y) / scale
@@ -276,7 +288,8 @@ def periodic_steady_state(
                           "Newton steps)", iters=iters, jacs=jacs)  # fmt: skip
         if jac is None or res > 0.25 * prev:
             # no Jacobian yet, or the reused one contracts slowly: a new one here
-            out, why = _integrate(var, np.concatenate([y, np.eye(m).ravel(order="F")]), pT)
+            y_var = np.concatenate([y, np.eye(m).ravel(order="F")])
+            out, why = _integrate(eq.flow((1.0,), True, settings), y_var, pT)
             if out is None:
                 return failed(f"shooting {why}", iters=iters, jacs=jacs)
             jac = out[m:, -1].reshape((m, m), order="F")
@@ -313,4 +326,4 @@ def periodic_steady_state(
                  f"the sampled period does not close (residual {res:.2e})",
                  iterations=iters, jacobians=jacs + 1, state_names=eq.state_names,
                  y_guess=y_guess, parameters=p, settings=settings,
-                 transient_periods=n_tr, timings=timings)  # fmt: skip
+                 transient_periods=n_tr, transient_run=done, timings=timings)  # fmt: skip

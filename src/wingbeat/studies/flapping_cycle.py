@@ -20,6 +20,7 @@ import xarray as xr
 from wingbeat.analysis.periodic import PeriodicSolution
 from wingbeat.analysis.results import Status
 from wingbeat.programs import stored_jit
+from wingbeat.studies.steady import engine_equations
 
 __all__ = [
     "FlappingCycle",
@@ -210,6 +211,20 @@ def _cycle_arrays(system, ts, ys):
     return jax.vmap(wing_motion_map(system))(ys), jax.vmap(system.body_loads)(ts, ys)
 
 
+def _engine_cycle_arrays(system, eq, p, solution):
+    """The wing angles (n, w, 2) and body loads of :meth:`FlappingSystem.body_loads` over
+    the samples, from the CasADi engine's outputs (one mapped call)."""
+    names = ("wing_angles", "force_B", "torque_B", "aero_force_B", "aero_torque_B",
+             "multiplier")  # fmt: skip
+    ts, ys = np.asarray(solution.time, dtype=float), np.asarray(solution.state, dtype=float)
+    n, w = ts.size, len(system.wings)
+    out = eq.output_function(names).map(n)(ts, ys.T, p)
+    arr = {k: np.asarray(v).T for k, v in zip(names, out, strict=True)}
+    loads = {k: arr[k].reshape(n, w, 3) for k in names[1:5]}
+    loads["multiplier"] = arr["multiplier"].reshape(n, -1)
+    return arr["wing_angles"].reshape(n, w, 2), loads
+
+
 def flapping_cycle(system, solution: PeriodicSolution) -> FlappingCycle:
     """Evaluate wing motion and airframe loads over a periodic solution.
 
@@ -221,7 +236,11 @@ def flapping_cycle(system, solution: PeriodicSolution) -> FlappingCycle:
     """
     ts, ys = jnp.asarray(solution.time), jnp.asarray(solution.state)
     n = ys.shape[-1] // 2
-    ang, loads = _cycle_arrays(system, ts, ys)
+    engine = engine_equations(system)
+    if engine is not None:
+        ang, loads = _engine_cycle_arrays(system, *engine, solution)
+    else:
+        ang, loads = _cycle_arrays(system, ts, ys)
     ang = np.asarray(ang)
     names = getattr(system.kinematics, "coordinate_names", tuple(f"q{i}" for i in range(n)))
     return FlappingCycle(

@@ -1,5 +1,10 @@
 """The periodic steady state of a system with a design's ``[solver]`` settings: forced
-(the drive's period) or autonomous (period solved for, the crank advancing 2π)."""
+(the drive's period) or autonomous (period solved for, the crank advancing 2π).
+
+A forced system whose structure the CasADi engine builds (:func:`engine_equations`) is
+solved there (CVODES, :func:`wingbeat.engine.periodic_steady_state`; docs/models.md
+section 40); the others still by the JAX solvers of :mod:`wingbeat.analysis.periodic`
+while the port (issue 37) lasts."""
 
 from __future__ import annotations
 
@@ -8,7 +13,39 @@ import numpy as np
 
 from wingbeat.analysis.periodic import PeriodicSolution, periodic_orbit, periodic_steady_state
 
-__all__ = ["solve"]
+__all__ = ["engine_equations", "solve"]
+
+
+def engine_equations(system):
+    """``(equations, parameters)`` of ``system`` on the CasADi engine, or None if its
+    structure is not ported yet (then the JAX solvers take it)."""
+    from wingbeat.dynamics.flapping import FlappingSystem
+
+    if type(system) is not FlappingSystem:
+        return None
+    from wingbeat.dynamics.flapping_equations import (
+        NotPorted,
+        flapping_equations,
+        flapping_parameters,
+    )
+
+    try:
+        return flapping_equations(system), flapping_parameters(system)
+    except NotPorted:
+        return None
+
+
+def _engine_solve(system, solver, eq, p) -> PeriodicSolution:
+    from wingbeat.engine import IntegratorSettings, periodic_steady_state
+
+    settings = IntegratorSettings(rtol=solver.rtol, atol=solver.absolute_tolerance)
+    o = periodic_steady_state(eq, float(system.period), p,
+                              y_guess=np.asarray(system.initial_state(), dtype=float),
+                              transient_periods=max(int(solver.transient_periods), 1),
+                              n_samples=solver.samples_per_period, settings=settings)  # fmt: skip
+    return PeriodicSolution(period=o.period, time=o.time, state=o.state,
+                            floquet_multipliers=o.floquet_multipliers, residual=o.residual,
+                            success=o.success, message=o.message, iterations=o.iterations)  # fmt: skip
 
 
 def solve(system, solver) -> PeriodicSolution:
@@ -27,4 +64,7 @@ def solve(system, solver) -> PeriodicSolution:
             )  # fmt: skip
         return periodic_orbit(system, system.initial_state(), guess,
                               shift=jnp.asarray(system.shift), **kw)  # fmt: skip
+    engine = engine_equations(system)
+    if engine is not None:
+        return _engine_solve(system, solver, *engine)
     return periodic_steady_state(system, system.initial_state(), **kw)
