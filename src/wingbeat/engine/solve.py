@@ -249,7 +249,7 @@ def periodic_steady_state(
 
     # 1. transient, in chunks of whole periods sampled 16 times each; the last period
     # sets Newton's scale, and the transient stops early once that period closes on
-    # itself within tol (the return map has converged: Newton has nothing left to do)
+    # itself within tol / 10 (the return map has converged: Newton has nothing to do)
     t0 = time.perf_counter()
     y, done, settled, scale = y_guess, 0, False, None
     n_tr = int(transient_periods)
@@ -264,7 +264,8 @@ def periodic_steady_state(
         if n_tr == 0:  # a warm start: Newton from y_guess itself
             break
         y, done = out[:, -1], done + k
-        if np.max(np.abs(y - start) / scale) < tol:
+        # a tenth of tol: y is then within ~tol/10/(1 − |μ|max) of the fixed point
+        if np.max(np.abs(y - start) / scale) < 0.1 * tol:
             settled = True
             break
         if done >= n_tr:
