@@ -29,6 +29,7 @@ __all__ = [
     "abs",
     "arccos",
     "arcsin",
+    "arcsinh",
     "arctan",
     "arctan2",
     "array",
@@ -46,10 +47,12 @@ __all__ = [
     "full",
     "greater",
     "greater_equal",
+    "hypot",
     "is_symbolic",
     "less",
     "less_equal",
     "log",
+    "logical_and",
     "maximum",
     "minimum",
     "ones_like",
@@ -308,6 +311,7 @@ sqrt = _map1(np.sqrt, Sym.sqrt, "sqrt")
 exp = _map1(np.exp, Sym.exp, "exp")
 log = _map1(np.log, Sym.log, "log")
 tanh = _map1(np.tanh, Sym.tanh, "tanh")
+arcsinh = _map1(np.arcsinh, lambda v: Sym(ca.asinh(v.x)), "arcsinh")
 abs = _map1(np.abs, Sym.__abs__, "abs")  # noqa: A001 - numpy's name
 sign = _map1(np.sign, lambda v: Sym(ca.sign(v.x)), "sign")
 square = _map1(np.square, lambda v: Sym(v.x * v.x), "square")
@@ -316,6 +320,7 @@ rad2deg = _map1(np.rad2deg, lambda v: v * (180.0 / math.pi), "rad2deg")
 arctan2 = _map2(np.arctan2, ca.atan2, "arctan2")
 maximum = _map2(np.maximum, ca.fmax, "maximum")
 minimum = _map2(np.minimum, ca.fmin, "minimum")
+hypot = _map2(np.hypot, ca.hypot, "hypot")
 
 
 def _compare(np_fn, op, name):
@@ -340,6 +345,15 @@ greater = _compare(np.greater, lambda u, v: u > v, "greater")
 greater_equal = _compare(np.greater_equal, lambda u, v: u >= v, "greater_equal")
 less = _compare(np.less, lambda u, v: u < v, "less")
 less_equal = _compare(np.less_equal, lambda u, v: u <= v, "less_equal")
+
+
+def _logical_and(u, v):
+    if isinstance(u, Sym) or isinstance(v, Sym):
+        return Sym(ca.logic_and(_u(u), _u(v)))
+    return bool(u) and bool(v)
+
+
+logical_and = _compare(np.logical_and, _logical_and, "logical_and")
 
 
 def where(condition, a, b):

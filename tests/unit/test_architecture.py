@@ -164,4 +164,5 @@ def test_no_dispatch_on_kind_and_one_periodic_orbit():
         for node in ast.walk(ast.parse(s))
         if isinstance(node, ast.FunctionDef) and node.name == "periodic_orbit"
     ]
-    assert defs == ["wingbeat.analysis.periodic"]
+    # the JAX solver and its CasADi replacement, until the port (issue 37) retires the first
+    assert sorted(defs) == ["wingbeat.analysis.periodic", "wingbeat.engine.orbit"]

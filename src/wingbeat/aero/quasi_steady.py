@@ -11,15 +11,18 @@ angle of attack is ``α = atan2(r φ̇, V∞)`` and its normal force
 Every "resisting torque" here is the moment of the normal forces about the
 stroke axis, **signed like φ̇**: it is the torque that must be applied to keep
 the wing moving, and the aerodynamic moment on the wing is its negative.
+
+The torques and loads are written with :mod:`wingbeat.xp`: one source for numbers
+(numpy), CasADi symbols (the engine's equations) and JAX arrays.
 """
 
 from __future__ import annotations
 
 import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel, NormalForceSine
 
@@ -33,6 +36,7 @@ _BINOM_HALF = np.array(
 )
 _SERIES_COEFF = _BINOM_HALF / (2.0 * np.arange(_N_SERIES) + 3.0)
 _ETA_SWITCH = 0.5
+_X_TINY = 1e-100
 
 
 def _unit_integral(v, w):
@@ -41,25 +45,30 @@ def _unit_integral(v, w):
     For ``η = w/v ≤ 0.5`` a 30-term binomial series (truncation < 1e-19 relative);
     otherwise the closed form in ``x = v/w``:
     ``w [(2 + x²)√(1 + x²) − x⁴ asinh(1/x)] / 8``, which is finite at x = 0 (hover).
-    Both branches are safe under autodiff (no NaN leaks through ``where``).
+    Both branches are safe under autodiff (no NaN leaks through ``where``); the series
+    is summed by Horner's rule (products only: its derivative is finite at η = 0).
     """
-    v = jnp.asarray(v, dtype=float)
-    w = jnp.asarray(w, dtype=float)
-    small = (w <= _ETA_SWITCH * v) & (v > 0)
+    v = xp.asarray(v, dtype=float)
+    w = xp.asarray(w, dtype=float)
+    small = xp.logical_and(xp.less_equal(w, _ETA_SWITCH * v), xp.greater(v, 0.0))
     # series branch, evaluated with a safe denominator
-    v_s = jnp.where(small, v, 1.0)
-    eta2 = jnp.where(small, (w / v_s) ** 2, 0.0)
-    powers = eta2[..., None] ** jnp.arange(_N_SERIES)
-    series = v_s * jnp.sum(powers * _SERIES_COEFF, axis=-1)
+    v_s = xp.where(small, v, 1.0)
+    eta2 = xp.where(small, (w / v_s) ** 2, 0.0)
+    poly = float(_SERIES_COEFF[-1])
+    for coeff in _SERIES_COEFF[-2::-1]:
+        poly = poly * eta2 + float(coeff)
+    series = v_s * poly
     # closed-form branch
-    w_c = jnp.where(small, 1.0, w)
-    w_c = jnp.where(w_c > 0, w_c, 1.0)
-    x = jnp.where(small, 1.0, v / w_c)
-    x_safe = jnp.where(x > 0, x, 1.0)
-    x4_asinh = jnp.where(x > 0, x_safe**4 * jnp.arcsinh(1.0 / x_safe), 0.0)
-    closed = w_c * ((2.0 + x**2) * jnp.sqrt(1.0 + x**2) - x4_asinh) / 8.0
-    closed = jnp.where(w > 0, closed, 0.0)
-    return jnp.where(small, series, closed)
+    w_c = xp.where(small, 1.0, w)
+    w_c = xp.where(xp.greater(w_c, 0.0), w_c, 1.0)
+    x = xp.where(small, 1.0, v / w_c)
+    # x⁴ asinh(1/x) < 1e-398 below x = 1e-100 (zero in double precision); the threshold
+    # also keeps 1/x finite for subnormal x, where x⁴ would underflow and make 0 · ∞
+    x_safe = xp.where(xp.greater(x, _X_TINY), x, 1.0)
+    x4_asinh = xp.where(xp.greater(x, _X_TINY), x_safe**4 * xp.arcsinh(1.0 / x_safe), 0.0)
+    closed = w_c * ((2.0 + x**2) * xp.sqrt(1.0 + x**2) - x4_asinh) / 8.0
+    closed = xp.where(xp.greater(w, 0.0), closed, 0.0)
+    return xp.where(small, series, closed)
 
 
 def flap_torque_closed_form(phi_dot, v_inf, span, chord, a_N=3.4, rho=RHO_AIR):
@@ -92,9 +101,9 @@ def flap_torque_closed_form(phi_dot, v_inf, span, chord, a_N=3.4, rho=RHO_AIR):
     jax.Array
         Resisting torque about the stroke axis, signed like ``phi_dot`` [N m].
     """
-    phi_dot = jnp.asarray(phi_dot, dtype=float)
-    v = jnp.abs(jnp.asarray(v_inf, dtype=float))
-    integral = _unit_integral(v, span * jnp.abs(phi_dot))
+    phi_dot = xp.asarray(phi_dot, dtype=float)
+    v = xp.abs(xp.asarray(v_inf, dtype=float))
+    integral = _unit_integral(v, span * xp.abs(phi_dot))
     return 0.5 * rho * chord * a_N * phi_dot * span**3 * integral
 
 
@@ -133,15 +142,21 @@ def strip_loads(r, c, w, phi_dot, v_inf, coefficients: CoefficientModel | None =
         Resisting torque about the stroke axis, ``Σ r dN``, signed like φ̇ [N m].
     """
     coefficients = NormalForceSine() if coefficients is None else coefficients
-    r = jnp.asarray(r, dtype=float)
-    c = jnp.asarray(c, dtype=float)
-    w = jnp.asarray(w, dtype=float)
-    phi_dot = jnp.asarray(phi_dot, dtype=float)[..., None]
-    v = jnp.abs(jnp.asarray(v_inf, dtype=float))[..., None]
+    r = xp.asarray(r, dtype=float)
+    c = xp.asarray(c, dtype=float)
+    w = xp.asarray(w, dtype=float)
+    phi_dot = xp.asarray(phi_dot, dtype=float)[..., None]
+    v = xp.asarray(xp.abs(xp.asarray(v_inf, dtype=float)))[..., None]
     u_normal = r * phi_dot
-    alpha = jnp.arctan2(u_normal, v)
-    dn = 0.5 * rho * coefficients.normal(alpha) * (v**2 + u_normal**2) * c * w
-    return jnp.sum(dn, axis=-1), jnp.sum(dn * r, axis=-1)
+    q2 = v**2 + u_normal**2
+    # α = atan2(u, V∞), evaluated off the origin: at u = V∞ = 0 (hover, a stroke reversal)
+    # its derivative is 0/0, which would make the load's (0 · NaN) too; the load there,
+    # u√(u² + V∞²) C_N/sin α, has derivative 0, which the safe arguments give
+    moving = xp.greater(q2, 0.0)
+    alpha = xp.where(moving, xp.arctan2(xp.where(moving, u_normal, 0.0),
+                                        xp.where(moving, v, 1.0)), 0.0)  # fmt: skip
+    dn = 0.5 * rho * coefficients.normal(alpha) * q2 * c * w
+    return xp.sum(dn, axis=-1), xp.sum(dn * r, axis=-1)
 
 
 def strip_flap_torque(r, c, w, phi_dot, v_inf, coefficients=None, rho=RHO_AIR):
@@ -153,8 +168,8 @@ def stroke_torque_loads(tau, motion):
     """A resisting torque ``tau`` about the stroke axis ``z_S`` (signed like φ̇) as wing-axis
     loads: the moment ``−tau z_S`` in W and no force (the stroke-torque models give none,
     so airframe forces from them are incomplete)."""
-    moment_S = jnp.stack([0.0 * tau, 0.0 * tau, -tau])
-    return jnp.zeros(3), motion.R_SW.T @ moment_S
+    moment_S = xp.stack([0.0 * tau, 0.0 * tau, -tau])
+    return xp.zeros(3, like=moment_S), motion.R_SW.T @ moment_S
 
 
 class RectangularWingAero(eqx.Module):

@@ -13,9 +13,11 @@ for the assembly with C below B gives
 and equal up- and down-stroke amplitudes need ``h0 = l0`` (eq. 2). φ = 0 is
 the wing horizontal; at θ = 0 the wing is at its upper extreme ``atan((h0 + R − l0)/a)``.
 
-All functions are pure JAX and broadcast over θ; derivatives come from
-autodiff (:meth:`CrankSlider.dphi_dtheta`), and the paper's closed form eq. (4)
-is provided separately (:meth:`CrankSlider.phi_dot_paper`) for checking.
+The kinematics are written with :mod:`wingbeat.xp`, so one source serves numbers
+(numpy), CasADi symbols (the engine's equations) and JAX arrays, and broadcasts over θ.
+The kinematic ratio is the exact derivative of φ(θ) written out
+(:meth:`CrankSlider.dphi_dtheta`, valid for any ``h0``); the paper's eq. (4), for
+``h0 = l0``, is provided separately (:meth:`CrankSlider.phi_dot_paper`) for checking.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from wingbeat import xp
 from wingbeat.errors import AssemblyError, ParameterError
 
 
@@ -94,17 +97,23 @@ class CrankSlider(eqx.Module):
     def pin_height(self, theta):
         """Pin height h(θ) [m] for crank angle ``theta`` [rad] (eq. 1 solved, C below B)."""
         R, l0 = self.crank_radius, self.rod_length
-        return self.h0 + R * jnp.cos(theta) - jnp.sqrt(l0**2 - (R * jnp.sin(theta)) ** 2)
+        return self.h0 + R * xp.cos(theta) - xp.sqrt(l0**2 - (R * xp.sin(theta)) ** 2)
 
     def phi(self, theta):
         """Flapping angle φ(θ) [rad] = atan(h/a)."""
-        return jnp.arctan2(self.pin_height(theta), self.a)
+        return xp.arctan2(self.pin_height(theta), self.a)
 
     def dphi_dtheta(self, theta):
-        """Kinematic ratio ∂φ/∂θ [-] by autodiff, broadcast over ``theta``."""
-        theta = jnp.asarray(theta, dtype=float)
-        g = jax.grad(lambda t: self.phi(t))
-        return jnp.vectorize(g)(theta)
+        """Kinematic ratio ∂φ/∂θ [-] at crank angle ``theta`` [rad], broadcast over it.
+
+        The derivative of :meth:`phi` written out (any ``h0``):
+        ``∂φ/∂θ = a h′/(a² + h²)``, ``h′ = −R sin θ + R² sin θ cos θ / √(l0² − R² sin² θ)``.
+        """
+        R, l0 = self.crank_radius, self.rod_length
+        s, c = xp.sin(theta), xp.cos(theta)
+        h = self.pin_height(theta)
+        dh = -R * s + R**2 * s * c / xp.sqrt(l0**2 - (R * s) ** 2)
+        return self.a * dh / (self.a**2 + h**2)
 
     def d2phi_dtheta2(self, theta):
         """Second derivative ∂²φ/∂θ² [1/rad] by autodiff."""
@@ -116,21 +125,21 @@ class CrankSlider(eqx.Module):
         """The paper's closed form eq. (4) for φ̇ [rad/s] (valid for ``h0 = l0`` only)."""
         ra = self.crank_radius / self.a
         la = self.rod_length / self.a
-        tan_phi = jnp.tan(self.phi(theta))
-        s, c = jnp.sin(theta), jnp.cos(theta)
-        bracket = -ra * s + ra**2 * s * c / jnp.sqrt(la**2 - ra**2 * s**2)
+        tan_phi = xp.tan(self.phi(theta))
+        s, c = xp.sin(theta), xp.cos(theta)
+        bracket = -ra * s + ra**2 * s * c / xp.sqrt(la**2 - ra**2 * s**2)
         return theta_dot / (1.0 + tan_phi**2) * bracket
 
     # -- summary quantities -------------------------------------------------------------
     @property
     def phi_max(self):
         """Upper stroke extreme φ at θ = 0 [rad]."""
-        return jnp.arctan2(self.h0 + self.crank_radius - self.rod_length, self.a)
+        return xp.arctan2(self.h0 + self.crank_radius - self.rod_length, self.a)
 
     @property
     def phi_min(self):
         """Lower stroke extreme φ at θ = π [rad]."""
-        return jnp.arctan2(self.h0 - self.crank_radius - self.rod_length, self.a)
+        return xp.arctan2(self.h0 - self.crank_radius - self.rod_length, self.a)
 
     @property
     def stroke_amplitude(self):
