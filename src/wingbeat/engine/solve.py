@@ -218,8 +218,9 @@ def periodic_steady_state(
     settings : CVODES tolerances
     newton_steps : at most this many Newton steps
     tol : converged when ``max |Φ_T(y₀) − y₀| / scale`` is below it (default
-        ``1000 · rtol``: the one-period flow's own error, a few hundred steps of local
-        error ``rtol``, is the floor Newton can reach); ``scale`` is each component's magnitude over the last
+        ``100 · rtol``), or below ``100 · tol`` once a Newton step on a fresh Jacobian
+        no longer halves it (the one-period flow's own error, a few hundred steps of
+        local error ``rtol``, is the floor Newton can reach); ``scale`` is each component's magnitude over the last
         transient period, floored at 1e-3 of the largest
 
     Returns
@@ -233,7 +234,8 @@ def periodic_steady_state(
         raise ValueError(f"period must be a finite time > 0 [s], got {period}")
     if int(n_samples) < 2:
         raise ValueError(f"n_samples must be at least 2, got {n_samples}")
-    tol = 1e3 * settings.rtol if tol is None else float(tol)
+    tol = 100 * settings.rtol if tol is None else float(tol)
+    floor = 100 * tol  # what a residual stalled at the flow's own error may still be
     m = eq.n_states
     pT = np.concatenate([p, [period]])
     timings = {}
@@ -249,7 +251,7 @@ def periodic_steady_state(
 
     # 1. transient, in chunks of whole periods sampled 16 times each; the last period
     # sets Newton's scale, and the transient stops early once that period closes on
-    # itself within tol / 10 (the return map has converged: Newton has nothing to do)
+    # itself within tol (the return map has converged: Newton has nothing to do)
     t0 = time.perf_counter()
     y, done, settled, scale = y_guess, 0, False, None
     n_tr = int(transient_periods)
@@ -264,8 +266,8 @@ def periodic_steady_state(
         if n_tr == 0:  # a warm start: Newton from y_guess itself
             break
         y, done = out[:, -1], done + k
-        # a tenth of tol: y is then within ~tol/10/(1 − |μ|max) of the fixed point
-        if np.max(np.abs(y - start) / scale) < 0.1 * tol:
+        # y is then within about tol / (1 − |μ|max) of the fixed point
+        if np.max(np.abs(y - start) / scale) < tol:
             settled = True
             break
         if done >= n_tr:
@@ -274,7 +276,7 @@ def periodic_steady_state(
 
     # 2. Newton on the scaled return map, Jacobian reused while it contracts fast
     t0 = time.perf_counter()
-    jac, iters, jacs, prev = None, 0, 0, np.inf
+    jac, iters, jacs, prev, fresh_step = None, 0, 0, np.inf, False
     while not settled:
         out, why = _integrate(eq.flow((1.0,), False, settings), y, pT)
         if out is None:
@@ -283,11 +285,14 @@ def periodic_steady_state(
         res = float(np.max(np.abs(r)))
         if res < tol:
             break
+        if fresh_step and res > 0.5 * prev and res < floor:
+            break  # a step on a fresh Jacobian no longer helps: the flow's own noise floor
         if iters >= newton_steps:
             timings["newton"] = time.perf_counter() - t0
             return failed(f"shooting did not converge (residual {res:.2e} after {iters} "
                           "Newton steps)", iters=iters, jacs=jacs)  # fmt: skip
-        if jac is None or res > 0.25 * prev:
+        fresh_step = jac is None or res > 0.25 * prev
+        if fresh_step:
             # no Jacobian yet, or the reused one contracts slowly: a new one here
             y_var = np.concatenate([y, np.eye(m).ravel(order="F")])
             out, why = _integrate(eq.flow((1.0,), True, settings), y_var, pT)
@@ -320,7 +325,7 @@ def periodic_steady_state(
     mults = np.linalg.eigvals(mono)
     mults = mults[np.argsort(-np.abs(mults))]
     timings["samples"] = time.perf_counter() - t0
-    ok = res < 10 * tol
+    ok = res < floor
     return Orbit(period=float(period), time=np.linspace(0.0, period, int(n_samples)),
                  state=states, floquet_multipliers=mults, monodromy=mono, residual=res,
                  success=ok, message=CONVERGED if ok else
