@@ -32,6 +32,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel
 from wingbeat.aero.quasi_steady import RHO_AIR
@@ -75,7 +76,7 @@ class RotationCorrelation(eqx.Module):
 
     def angle_of_attack(self, phi):
         """α(φ) [rad] for stroke angle ``phi`` [rad] (any shape)."""
-        s = jnp.minimum(((phi - self.center) / self.reference_amplitude) ** 2, 1.0)
+        s = xp.minimum(((phi - self.center) / self.reference_amplitude) ** 2, 1.0)
         return self.mid_angle + (self.end_angle - self.mid_angle) * s
 
     def rotation_angle(self, phi, phi_dot):
@@ -84,7 +85,7 @@ class RotationCorrelation(eqx.Module):
         Matches the sign convention of passively rotating wings (ψ < 0 while φ̇ > 0);
         for plots and comparisons only — the model itself uses α.
         """
-        return -jnp.sign(phi_dot) * (jnp.pi / 2 - self.angle_of_attack(phi))
+        return -xp.sign(phi_dot) * (xp.pi / 2 - self.angle_of_attack(phi))
 
 
 class StrokePlaneAero(eqx.Module):
@@ -127,7 +128,7 @@ class StrokePlaneAero(eqx.Module):
     def stroke_damping(self, phi_dot, alpha):
         """Aerodynamic moment about the stroke axis [N m]: ``−½ρ C_D(α) φ̇|φ̇| ∫c r³ dr``."""
         return (
-            -0.5 * self.rho * self.coefficients.drag(alpha) * phi_dot * jnp.abs(phi_dot) * self.cr3
+            -0.5 * self.rho * self.coefficients.drag(alpha) * phi_dot * xp.abs(phi_dot) * self.cr3
         )
 
     def loads_S(self, phi, phi_dot, alpha):
@@ -147,12 +148,12 @@ class StrokePlaneAero(eqx.Module):
         h = 0.5 * self.rho * phi_dot**2
         cl = self.coefficients.lift(alpha)
         cd = self.coefficients.drag(alpha)
-        sgn = jnp.sign(phi_dot)
-        e_r = jnp.stack([jnp.cos(phi), jnp.sin(phi), jnp.zeros_like(phi)])
-        e_t = jnp.stack([-jnp.sin(phi), jnp.cos(phi), jnp.zeros_like(phi)])
-        e_z = jnp.array([0.0, 0.0, 1.0])
+        sgn = xp.sign(phi_dot)
+        c, s, z = xp.cos(phi), xp.sin(phi), xp.zeros_like(phi)
+        e_t = xp.stack([-s, c, z])
+        e_z = xp.asarray([0.0, 0.0, 1.0])
         force = h * self.cr2 * (cl * e_z - sgn * cd * e_t)
-        lift_axis = jnp.cross(e_r, e_z)
+        lift_axis = xp.stack([s, -c, z])  # e_r × z_S, e_r = (cos φ, sin φ, 0)
         moment = h * self.cr3 * (cl * lift_axis - sgn * cd * e_z)
         return force, moment
 

@@ -62,6 +62,7 @@ def _ported_classes() -> set:
     checked against the JAX systems (tests/unit/test_engine*.py). A port adds its
     classes here when its test passes."""
     from wingbeat.actuators.piezo import LinearPiezoActuator
+    from wingbeat.aero.correlated import CorrelatedStrokeAero
     from wingbeat.aero.passive import LumpedPassiveAero
     from wingbeat.dynamics.flapping import (
         ConstantVoltage,
@@ -70,8 +71,12 @@ def _ported_classes() -> set:
         SinusoidalVoltage,
         StrokeLock,
     )
+    from wingbeat.dynamics.hybrid import HybridKinematics
+    from wingbeat.dynamics.mfi_thorax import ThoraxKinematics
 
     return {FlappingSystem, DragParityKinematics, StrokeLock, LumpedPassiveAero,
+            HybridKinematics, CorrelatedStrokeAero,  # hybrid-actuator: test_engine_hybrid
+            ThoraxKinematics,  # mfi-thorax: test_engine_mfi
             LinearPiezoActuator, SinusoidalVoltage, ConstantVoltage}  # fmt: skip
 
 

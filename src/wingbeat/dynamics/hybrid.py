@@ -28,6 +28,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from wingbeat import xp
 from wingbeat.dynamics import lagrange
 from wingbeat.dynamics.flapping import Kinematics
 from wingbeat.dynamics.wing_kinematics import MIRROR_Y, R_BS_RIGHT
@@ -54,15 +55,19 @@ class HybridKinematics(Kinematics):
     passive_rotation: bool = eqx.field(static=True, default=False)
 
     def wing_angles(self, q):
+        """``(2, 2)`` array of ``(φ_i, ψ_i)`` [rad] (left, right) at ``q`` [m, rad]; ψ = 0
+        without passive rotation."""
         phi = self.transmission.stroke_angles(q[0], self.delta2)
-        psi = q[1:3] if self.passive_rotation else jnp.zeros(2)
-        return jnp.stack([phi, psi], axis=-1)
+        psi = q[1:3] if self.passive_rotation else xp.zeros(2, like=q)
+        return xp.stack([phi, psi], axis=-1)
 
     def actuator_deflections(self, q):
+        """``(δ1,)`` [m]: the power actuator's deflection."""
         return q[:1]
 
     def flexure_deflections(self, q):
-        return jnp.zeros(0)
+        """None [rad], shape (0,): the links are rigid with ideal pin joints."""
+        return xp.zeros(0, like=q)
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:

@@ -36,7 +36,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
+from wingbeat import (
+    _jaxconfig,  # noqa: F401  (64-bit JAX before any array is made)
+    xp,
+)
 from wingbeat.dynamics.flapping import Kinematics
 from wingbeat.dynamics.thorax_linear import LinearThorax
 from wingbeat.errors import ParameterError
@@ -53,6 +56,10 @@ INPUTS = ("leading_left", "lagging_left", "leading_right", "lagging_right")
 class ThoraxKinematics(Kinematics):
     """Coordinates → wing angles of the MFI thorax (module docstring); two wings.
 
+    Written with :mod:`wingbeat.xp` (as are the transmissions' ``spar_angle`` and the
+    differential's ``wing_angles``): numbers, CasADi symbols (the engine's equations,
+    :func:`~wingbeat.dynamics.flapping_equations.flapping_equations`) or JAX arrays.
+
     Parameters
     ----------
     leading, lagging : TwoStageTransmission
@@ -68,24 +75,24 @@ class ThoraxKinematics(Kinematics):
 
     def spar_angles(self, q):
         """``(α1, α2)`` [rad], each shape (2,) (left, right), at tip deflections ``q`` [m] (4,)."""
-        q = jnp.asarray(q)
+        q = xp.asarray(q)
         return self.leading.spar_angle(q[0::2]), self.lagging.spar_angle(q[1::2])
 
     def wing_angles(self, q):
         """``(2, 2)`` array of ``(φ, ψ)`` [rad] per wing (left, right), the exact differential."""
         a1, a2 = self.spar_angles(q)
         phi, psi = self.differential.wing_angles(a1, a2)
-        return jnp.stack([phi, psi], axis=-1)
+        return xp.stack([phi, psi], axis=-1)
 
     def actuator_deflections(self, q):
         """The coordinates themselves: the four actuator tip deflections [m]."""
-        return jnp.asarray(q)
+        return xp.asarray(q)
 
     def flexure_deflections(self, q):
         """``(6,)`` [rad]: per wing (left, right) the spar flexures α1, α2 and the
         differential's α2 − α1."""
         a1, a2 = self.spar_angles(q)
-        return jnp.stack([a1, a2, a2 - a1], axis=-1).reshape(-1)
+        return xp.stack([a1, a2, a2 - a1], axis=-1).reshape(-1)
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:

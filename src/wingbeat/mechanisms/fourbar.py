@@ -16,11 +16,14 @@ branches meet and the output cannot be driven through). Derivatives (transmissio
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["FourBar"]
@@ -54,21 +57,21 @@ class FourBar(eqx.Module):
     # -- loop closure ------------------------------------------------------------------
     def _closure(self, theta):
         a, b, c, d = self.input, self.coupler, self.output, self.ground
-        px, py = d - a * jnp.cos(theta), -a * jnp.sin(theta)
-        rho = jnp.sqrt(px**2 + py**2)
+        px, py = d - a * xp.cos(theta), -a * xp.sin(theta)
+        rho = xp.sqrt(px**2 + py**2)
         k = (b**2 - c**2 - rho**2) / (2 * c)
         return px, py, rho, k / rho
 
     def assembly_margin(self, theta):
         """``1 − |K/|P||`` [-]: > 0 assembles, 0 at toggle, < 0 cannot assemble."""
-        return 1.0 - jnp.abs(self._closure(theta)[3])
+        return 1.0 - xp.abs(self._closure(theta)[3])
 
     def output_angle(self, theta):
         """Output angle β [rad] for input angle θ [rad] (NaN where it cannot assemble)."""
         px, py, _, ratio = self._closure(theta)
-        ok = jnp.abs(ratio) <= 1.0
-        beta = jnp.arctan2(py, px) + self.branch * jnp.arccos(jnp.clip(ratio, -1.0, 1.0))
-        return jnp.where(ok, beta, jnp.nan)
+        ok = xp.less_equal(xp.abs(ratio), 1.0)
+        beta = xp.arctan2(py, px) + self.branch * xp.arccos(xp.clip(ratio, -1.0, 1.0))
+        return xp.where(ok, beta, math.nan)
 
     def coupler_angle(self, theta):
         """Coupler angle (direction A→B) [rad]."""

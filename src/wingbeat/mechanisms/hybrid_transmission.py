@@ -30,11 +30,14 @@ The tests show the two agree to 1e-12 rad over the paper's whole δ1 × δ2 rang
 
 from __future__ import annotations
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.concrete import concrete
 from wingbeat.errors import AssemblyError, ParameterError
 
@@ -62,17 +65,19 @@ def dyad_joint(p_a, p_b, len_a, len_b, branch=1):
         ``1 − |cos γ|`` with γ the angle at ``p_a``: > 0 assembles, 0 at toggle
         (links collinear), < 0 cannot assemble.
     """
-    p_a, p_b = jnp.asarray(p_a), jnp.asarray(p_b)
+    p_a, p_b = xp.asarray(p_a), xp.asarray(p_b)
     u = p_b - p_a
-    d = jnp.linalg.norm(u, axis=-1)
-    cos_g = (len_a**2 + d**2 - len_b**2) / (2 * len_a * d)
-    ok = jnp.abs(cos_g) <= 1.0
-    cg = jnp.clip(cos_g, -1.0, 1.0)
-    sg = jnp.sqrt(jnp.where(ok, 1.0 - cg**2, 1.0)) * branch
+    d = xp.asarray(xp.sqrt(xp.sum(u * u, axis=-1)))  # |u| (jnp.linalg.norm's own sum)
+    cos_g = xp.asarray((len_a**2 + d**2 - len_b**2) / (2 * len_a * d))
+    ok = xp.asarray(xp.less_equal(xp.abs(cos_g), 1.0))
+    cg = xp.asarray(xp.clip(cos_g, -1.0, 1.0))
+    sg = xp.asarray(xp.sqrt(xp.where(ok, 1.0 - cg**2, 1.0)) * branch)
     e = u / d[..., None]
-    n = jnp.stack([-e[..., 1], e[..., 0]], axis=-1)
+    n = xp.stack([-e[..., 1], e[..., 0]], axis=-1)
     joint = p_a + len_a * (cg[..., None] * e + sg[..., None] * n)
-    return jnp.where(ok[..., None], joint, jnp.nan), 1.0 - jnp.abs(cos_g)
+    # NaN where the circles do not meet, as a factor (1 or NaN): CasADi folds a product
+    # with a where() branch into the branch, which would drop the NaN from the equations
+    return joint * xp.asarray(xp.where(ok, 1.0, math.nan))[..., None], 1.0 - xp.abs(cos_g)
 
 
 def finio_eq1(delta1, delta2, side, L1, L2, L3, L4):
@@ -124,13 +129,15 @@ class HybridTransmission(eqx.Module):
     @property
     def output_arm(self):
         """Distance a from the wing pivot O to the output joint Q [m]."""
-        return jnp.sqrt(self.L3**2 + (self.L2 - self.L4) ** 2)
+        return xp.sqrt(self.L3**2 + (self.L2 - self.L4) ** 2)
 
     def _points(self, delta1, delta2, side):
         lx = self.L3 + delta2 if side == "left" else self.L3 - delta2
         ly = self.L1 + self.L2 - self.L4
-        p = jnp.stack(jnp.broadcast_arrays(lx, ly - delta1), axis=-1)
-        return jnp.zeros_like(p), p
+        h = ly - delta1
+        shape = np.broadcast_shapes(np.shape(lx), np.shape(h))
+        p = xp.stack([xp.broadcast_to(lx, shape), xp.broadcast_to(h, shape)], axis=-1)
+        return xp.zeros_like(p), p
 
     def joints(self, delta1, delta2, side):
         """``(O, P, Q)`` joint positions [m], each (..., 2), for one side."""
@@ -147,12 +154,12 @@ class HybridTransmission(eqx.Module):
         _, _, q = self.joints(delta1, delta2, side)
         # At the neutral position Q = (L3, L2 − L4), straight below P (vertical
         # coupler); the output link turns clockwise (in this plane) as φ grows.
-        ref = jnp.arctan2(self.L2 - self.L4, self.L3)
-        return ref - jnp.arctan2(q[..., 1], q[..., 0])
+        ref = xp.arctan2(self.L2 - self.L4, self.L3)
+        return ref - xp.arctan2(q[..., 1], q[..., 0])
 
     def stroke_angles(self, delta1, delta2):
         """``(φ_L, φ_R)`` [rad], stacked on the last axis."""
-        return jnp.stack([self.stroke_angle(delta1, delta2, s) for s in SIDES], axis=-1)
+        return xp.stack([self.stroke_angle(delta1, delta2, s) for s in SIDES], axis=-1)
 
     def assembly_margin(self, delta1, delta2):
         """Smallest dyad margin of the two sides [-]: > 0 assembles, ≤ 0 toggle or worse."""
@@ -160,7 +167,7 @@ class HybridTransmission(eqx.Module):
         for s in SIDES:
             o, p = self._points(delta1, delta2, s)
             ms.append(dyad_joint(o, p, self.output_arm, self.L1, branch=-1)[1])
-        return jnp.minimum(*ms)
+        return xp.minimum(*ms)
 
     def transmission_ratios(self, delta1, delta2):
         """``(∂φ_L/∂δ1, ∂φ_R/∂δ1)`` [rad/m] by autodiff."""

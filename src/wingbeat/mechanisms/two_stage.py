@@ -43,7 +43,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
+from wingbeat import (
+    _jaxconfig,  # noqa: F401  (64-bit JAX before any array is made)
+    xp,
+)
 from wingbeat.errors import AssemblyError, ParameterError
 from wingbeat.mechanisms.fourbar import FourBar
 from wingbeat.mechanisms.hybrid_transmission import dyad_joint
@@ -71,7 +74,7 @@ def _length(key: str, value) -> None:
 
 
 def _wrap(x):
-    return jnp.arctan2(jnp.sin(x), jnp.cos(x))
+    return xp.arctan2(xp.sin(x), xp.cos(x))
 
 
 class SliderCrank(eqx.Module):
@@ -95,15 +98,15 @@ class SliderCrank(eqx.Module):
     def joints(self, delta):
         """Joints A and B [m], each shape (..., 2), at actuator deflection δ [m]."""
         r, ell = self.crank_radius, self.coupler_length
-        delta = jnp.asarray(delta, dtype=float)
-        a = jnp.stack([delta - ell, jnp.full_like(delta, r)], axis=-1)
-        b, _ = dyad_joint(jnp.zeros_like(a), a, r, ell, branch=-1)  # B right of C→A at rest
+        delta = xp.asarray(delta)
+        a = xp.stack([delta - ell, xp.zeros_like(delta) + r], axis=-1)
+        b, _ = dyad_joint(xp.zeros_like(a), a, r, ell, branch=-1)  # B right of C→A at rest
         return a, b
 
     def crank_angle(self, delta):
         """Crank rotation ψ from rest [rad] (clockwise positive) at deflection δ [m]."""
         _, b = self.joints(delta)
-        return jnp.arctan2(b[..., 0], b[..., 1])
+        return xp.arctan2(b[..., 0], b[..., 1])
 
     def assembly_margin(self, delta):
         """``1 − |cos γ|`` of the dyad CBA [-]: > 0 assembles, 0 when AB and BC are

@@ -48,7 +48,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
+from wingbeat import (
+    _jaxconfig,  # noqa: F401  (64-bit JAX before any array is made)
+    xp,
+)
 from wingbeat.errors import ParameterError
 
 __all__ = ["WingDifferential"]
@@ -109,8 +112,9 @@ class WingDifferential(eqx.Module):
     def rotation_of_phase(self, phase):
         """Wing rotation β [rad] at phase Δ = α2 − α1 [rad]: ``asin((L/h) sin Δ)`` (NaN
         where the wing cannot assemble)."""
-        s = self.ratio * jnp.sin(phase)
-        return jnp.where(jnp.abs(s) <= 1.0, jnp.arcsin(jnp.clip(s, -1.0, 1.0)), jnp.nan)
+        s = self.ratio * xp.sin(phase)
+        ok = xp.less_equal(xp.abs(s), 1.0)
+        return xp.where(ok, xp.arcsin(xp.clip(s, -1.0, 1.0)), math.nan)
 
     def wing_angles(self, alpha1, alpha2):
         """``(α, β)`` [rad]: flapping (α1 + α2)/2 and rotation β(α2 − α1), from the leading
