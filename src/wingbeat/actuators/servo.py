@@ -46,7 +46,10 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
+from wingbeat import (
+    _jaxconfig,  # noqa: F401  (64-bit JAX before any array is made)
+    xp,
+)
 from wingbeat.errors import ParameterError
 
 __all__ = [
@@ -75,10 +78,10 @@ def _ramp(u, eps):
     ``min(u, 0)`` so that it stays finite where it is not selected; values and
     derivatives of every order are those of the analytic function (the ``u ≥ 0``
     branch needs no guard: it divides by nothing)."""
-    un = jnp.minimum(u, 0.0)
-    pos = 0.5 * (u + jnp.hypot(u, eps))
-    neg = 0.5 * eps**2 / (jnp.hypot(un, eps) - un)
-    return jnp.where(u >= 0.0, pos, neg)
+    un = xp.minimum(u, 0.0)
+    pos = 0.5 * (u + xp.hypot(u, eps))
+    neg = 0.5 * eps**2 / (xp.hypot(un, eps) - un)
+    return xp.where(xp.greater_equal(u, 0.0), pos, neg)
 
 
 def _ramp_integral(u, eps):
@@ -101,13 +104,13 @@ def _one_plus_saturate(s):
     not even by a rounding error. ``q`` is formed without overflow for huge ``|s|``."""
 
     def q_of(x):
-        m = jnp.maximum(1.0, jnp.abs(x))  # q = m ((1/m)⁴ + (x/m)⁴)^¼, independent of m
-        return m * jnp.sqrt(jnp.sqrt((1.0 / m) ** 4 + (x / m) ** 4))
+        m = xp.maximum(1.0, xp.abs(x))  # q = m ((1/m)⁴ + (x/m)⁴)^¼, independent of m
+        return m * xp.sqrt(xp.sqrt((1.0 / m) ** 4 + (x / m) ** 4))
 
-    sn = jnp.minimum(s, 0.0)
+    sn = xp.minimum(s, 0.0)
     qn = q_of(sn)
     neg = 1.0 / (qn * (qn - sn) * (qn**2 + sn**2))
-    return jnp.where(s >= 0.0, 1.0 + s / q_of(s), neg)
+    return xp.where(xp.greater_equal(s, 0.0), 1.0 + s / q_of(s), neg)
 
 
 def dead_zone(x, half_width, smoothing=None):
@@ -146,7 +149,7 @@ def dead_zone(x, half_width, smoothing=None):
 
     Returns
     -------
-    jax.Array
+    array (numpy, JAX or :mod:`wingbeat.xp` symbols, like the inputs)
         ``dz(x)`` [rad], broadcast over the inputs; the spring moment is ``k dz``.
     """
     eps = _smoothing(half_width, smoothing)
@@ -228,7 +231,7 @@ def backlash_torque(delta, delta_dot, half_width, stiffness, damping=0.0, smooth
 
     Returns
     -------
-    jax.Array
+    array (numpy, JAX or :mod:`wingbeat.xp` symbols, like the inputs)
         Torque on the output side (the load) [N m], positive when ``Δ > δ``; the
         input side (the servo shaft) receives its negative.
     """
@@ -449,13 +452,13 @@ class BacklashServo(eqx.Module):
 
         Returns
         -------
-        jax.Array
+        array (numpy, JAX or :mod:`wingbeat.xp` symbols, like the inputs)
             Torque [N m].
         """
         u = self.proportional_gain * (command - theta) - self.derivative_gain * theta_dot
         if self.torque_limit is None:
-            return jnp.asarray(u)
-        return self.torque_limit * jnp.tanh(u / self.torque_limit)
+            return xp.asarray(u)
+        return self.torque_limit * xp.tanh(u / self.torque_limit)
 
     def motor_potential(self, command, theta):
         """Potential of the motor torque at ``K_d = 0`` [J] (zero at θ = θ_cmd).

@@ -340,7 +340,7 @@ def strip_loads(model, omega_S, induced=None):
     if induced is not None:
         u_z = u_z - induced
     u2 = u_y**2 + u_z**2
-    safe = u2 > 1e-60
+    safe = xp.greater(u2, 1e-60)
     alpha = xp.where(safe, xp.arctan2(xp.where(safe, xp.abs(u_z), 1.0),
                                         xp.where(safe, xp.abs(u_y), 0.0)), 0.0)  # fmt: skip
     q = 0.5 * model.rho * u2 * c * model.w  # dynamic pressure × strip area

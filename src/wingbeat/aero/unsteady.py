@@ -57,7 +57,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat import _jaxconfig  # noqa: F401  (64-bit JAX before any array is made)
+from wingbeat import (
+    _jaxconfig,  # noqa: F401  (64-bit JAX before any array is made)
+    xp,
+)
 from wingbeat.aero.added_mass import AddedMass
 from wingbeat.aero.coefficients import CoefficientModel
 from wingbeat.aero.passive import (
@@ -248,7 +251,7 @@ class PetersPassiveAero(_StripInflow):
     def _strips(self, omega_W, z):
         """Chordwise and normal hinge-line velocities ``u_y``, ``u_z`` (n,) [m/s] and the
         inflow states λ (n, N) [m/s]; ``omega_W`` (3,) for the wing, or (n, 3) one per strip."""
-        omega_S = jnp.broadcast_to(omega_W, (self.r.shape[0], 3))
+        omega_S = xp.broadcast_to(omega_W, (self.r.shape[0], 3))
         u_y, u_z = self.r * omega_S[:, 2], -self.r * omega_S[:, 1]
         mu = z.reshape(self.r.shape[0], self.inflow_states)
         lam = (mu + u_z[:, None] * self.c_vec) @ self.A_inv.T
@@ -269,22 +272,22 @@ class PetersPassiveAero(_StripInflow):
         about the W origin, strip k turning at ``omega_S[k]`` [rad/s] (or all at one
         ``(3,)`` ω), at state ``z`` [m/s]: the quasi-steady element
         (:func:`~wingbeat.aero.passive.strip_loads`) at the normal velocity ``u_z − λ₀``."""
-        omega_S = jnp.broadcast_to(omega_S, (self.r.shape[0], 3))
+        omega_S = xp.broadcast_to(omega_S, (self.r.shape[0], 3))
         return strip_loads(self, omega_S, self.induced_velocity(omega_S, z))
 
     def loads_from_omega(self, omega_W, z):
         """Aerodynamic ``(force_W [N], moment_W [N m])`` about the W origin, each (3,), at
         angular velocity ``omega_W`` [rad/s] and state ``z`` [m/s]."""
         f, m = self.strip_loads(omega_W, z)
-        return jnp.sum(f, axis=0), jnp.sum(m, axis=0)
+        return xp.sum(f, axis=0), xp.sum(m, axis=0)
 
     def state_rate_from_omega(self, omega_W, z):
         """``μ̇ = −(U/b) λ`` [m/s²], flat like ``z``, with U = rΩ the strip's speed;
         ``omega_W`` (3,), or (n, 3) one per strip."""
         u_y, u_z, lam = self._strips(omega_W, z)
         u2 = u_y**2 + u_z**2
-        safe = u2 > 1e-60  # at rest the states hold (a finite gradient there too)
-        speed = jnp.where(safe, jnp.sqrt(jnp.where(safe, u2, 1.0)), 0.0)
+        safe = xp.greater(u2, 1e-60)  # at rest the states hold (a finite gradient there too)
+        speed = xp.where(safe, xp.sqrt(xp.where(safe, u2, 1.0)), 0.0)
         return (-(speed / (0.5 * self.c))[:, None] * lam).reshape(-1)
 
     # -- the interface of wingbeat.aero.motion for models with states --------------------

@@ -42,6 +42,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from wingbeat import xp
 from wingbeat.actuators.servo import BacklashServo, backlash_torque
 from wingbeat.aero.motion import WingMotion
 from wingbeat.aero.motion import n_states as aero_states
@@ -80,8 +81,8 @@ class SinusoidalStroke(eqx.Module):
 
     def angle(self, t):
         """``(φ, φ̇, φ̈)`` at time ``t`` [rad, rad/s, rad/s²]."""
-        w = 2 * jnp.pi * self.frequency
-        s, c = jnp.sin(w * t + self.phase), jnp.cos(w * t + self.phase)
+        w = 2 * xp.pi * self.frequency
+        s, c = xp.sin(w * t + self.phase), xp.cos(w * t + self.phase)
         return self.offset + self.amplitude * s, self.amplitude * w * c, -self.amplitude * w**2 * s
 
     @property
@@ -115,7 +116,16 @@ class PitchServos(eqx.Module):
     direct: float = 0.0
 
     def twist(self, theta):
-        """Main-shaft twist χ [rad] and ``g = dχ/dθ`` [-] at servo angle θ [rad]."""
+        """Main-shaft twist χ [rad] and ``g = dχ/dθ`` [-] at servo angle θ [rad].
+
+        ``g`` by forward-mode autodiff for numbers and JAX arrays; for :mod:`wingbeat.xp`
+        symbols (the CasADi engine) by the closed form
+        :meth:`~wingbeat.mechanisms.tec_linkage.TECLinkage.twist_derivative` (the same
+        function: tests/unit/test_engine_tec.py compares the two)."""
+        if xp.is_symbolic(theta) or xp.is_symbolic(self.direct):
+            d = self.direct
+            chi = (1.0 - d) * self.linkage.twist(theta, self.arm) + d * theta
+            return chi, (1.0 - d) * self.linkage.twist_derivative(theta, self.arm) + d
 
         def chi(a):
             return (1.0 - self.direct) * self.linkage.twist(a, self.arm) + self.direct * a
@@ -253,16 +263,16 @@ class PrescribedStrokeSystem(eqx.Module):
         psi, theta, psid, thetad = self._split(y)
         chi, g = self.pitch.twist(theta)
         s = self.pitch.servo
-        rest = jnp.stack([w.hinge_rest_angle for w in self.wings])
-        k_root = jnp.stack([w.hinge_stiffness for w in self.wings])
+        rest = xp.stack([w.hinge_rest_angle for w in self.wings])
+        k_root = xp.stack([w.hinge_stiffness for w in self.wings])
         # band, smoothing and gear contact are carried to the shaft with the linkage gain
         # at the commanded angle (the servo stays near it): constant parameters, so the
         # law is the gradient of k E_dz(χ(θ) + ψ0 − ψ) and does no work over a cycle
         _, g0 = self.pitch.twist(self.pitch.command)
         k = 1.0 / (1.0 / k_root + g0**2 / s.contact_stiffness)
         c = s.contact_damping / g0**2  # a damper at the arm, seen from the shaft
-        half = jnp.abs(g0) * s.backlash
-        eps = jnp.abs(g0) * s.smoothing
+        half = xp.abs(g0) * s.backlash
+        eps = xp.abs(g0) * s.smoothing
         m = backlash_torque(chi + rest - psi, g * thetad - psid, half, k, c, eps)
         return m, chi, g
 
@@ -356,7 +366,7 @@ class PrescribedStrokeSystem(eqx.Module):
     def servo_torques(self, y):
         """Each servo motor's torque on its output shaft [N m], (n_wings,)."""
         _, theta, _, thetad = self._split(y)
-        return jax.vmap(self.pitch.servo.motor_torque)(self.pitch.command, theta, thetad)
+        return self.pitch.servo.motor_torque(self.pitch.command, theta, thetad)  # elementwise
 
     def power_balance(self, t, y):
         """Instantaneous powers [W]: ``stroke`` (work of the flapping mechanism), ``servo``

@@ -46,6 +46,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.dynamics.prescribed_stroke import PrescribedStrokeSystem
 from wingbeat.dynamics.wing_kinematics import (
     MIRROR_Y,
@@ -66,7 +67,7 @@ def strip_omega(phi_dot, psi, psi_dot):
     [rad/s], (k, 3), for slice pitches ``psi`` (k,) [rad] and rates (k,) at stroke rate
     ``phi_dot`` (the closed form of
     :func:`~wingbeat.dynamics.wing_kinematics.angular_velocity_W`, tested against it)."""
-    return jnp.stack([psi_dot, -phi_dot * jnp.cos(psi), phi_dot * jnp.sin(psi)], -1)
+    return xp.stack([psi_dot, -phi_dot * xp.cos(psi), phi_dot * xp.sin(psi)], -1)
 
 
 def hat_functions(nodes, r) -> np.ndarray:
@@ -159,17 +160,24 @@ class WingTwist(eqx.Module):
     def stiffness(self):
         """The (m, m) stiffness of the twists [N m/rad] (GJ/h, the root node clamped)."""
         m = self.n_nodes
-        h = jnp.diff(self.nodes)
-        k = self.torsional_rigidity / h
-        K = jnp.diag(k + jnp.concatenate([k[1:], jnp.zeros(1)]))
-        return K - jnp.diag(k[1:], 1) - jnp.diag(k[1:], -1) if m > 1 else K
+        k = self.torsional_rigidity / (self.nodes[1:] - self.nodes[:-1])
+        zero = xp.zeros_like(k[0])
+
+        def entry(i, j):
+            if i == j:
+                return k[i] + k[i + 1] if i + 1 < m else k[i]
+            return -k[max(i, j)] if abs(i - j) == 1 else zero
+
+        return xp.stack([xp.stack([entry(i, j) for j in range(m)]) for i in range(m)])
 
     def mass_matrix(self):
         """The (m + 1, m + 1) mass matrix of ``q = (ψ, φ_1…φ_m)`` [kg m²]: ``Σ_s I_xx,s
         b_s b_sᵀ`` with ``b_s = (1, N(r_s))`` (constant: each slice pitches about x_W)."""
-        B = jnp.concatenate([jnp.ones((self.slice_shape.shape[0], 1)), self.slice_shape], 1)
-        M = jnp.einsum("k,ki,kj->ij", self.slice_inertia_W[:, 0, 0], B, B)
-        return M.at[0, 0].add(self.root_inertia_W[0, 0])
+        B = xp.concatenate([xp.ones_like(self.slice_shape[:, :1]), self.slice_shape], 1)
+        M = xp.einsum("k,ki,kj->ij", self.slice_inertia_W[:, 0, 0], B, B)
+        corner = np.zeros(M.shape)
+        corner[0, 0] = 1.0
+        return M + self.root_inertia_W[0, 0] * corner
 
     def inertial_force(self, q, phid, phidd):
         """``∂T/∂q − (d/dt ∂T/∂q̇ − M q̈)`` [N m], (m + 1,), the stroke's inertial load on
@@ -179,13 +187,13 @@ class WingTwist(eqx.Module):
         tested against the autodiff Lagrangian of :meth:`kinetic`)."""
 
         def g(I, psi):
-            return (I[..., 0, 1] * phidd * jnp.cos(psi) - I[..., 0, 2] * phidd * jnp.sin(psi)
-                    + 0.5 * (I[..., 2, 2] - I[..., 1, 1]) * phid**2 * jnp.sin(2 * psi)
-                    - I[..., 1, 2] * phid**2 * jnp.cos(2 * psi))  # fmt: skip
+            return (I[..., 0, 1] * phidd * xp.cos(psi) - I[..., 0, 2] * phidd * xp.sin(psi)
+                    + 0.5 * (I[..., 2, 2] - I[..., 1, 1]) * phid**2 * xp.sin(2 * psi)
+                    - I[..., 1, 2] * phid**2 * xp.cos(2 * psi))  # fmt: skip
 
         gs = g(self.slice_inertia_W, q[0] + self.slice_shape @ q[1:])
         g0 = g(self.root_inertia_W, q[0])
-        return jnp.concatenate([jnp.sum(gs)[None] + g0, self.slice_shape.T @ gs])
+        return xp.concatenate([xp.atleast_1d(xp.sum(gs) + g0), self.slice_shape.T @ gs])
 
     def kinetic(self, q, qd, phi, phid):
         """Kinetic energy [J] at coordinates ``q = (ψ, φ_1…φ_m)`` and rates, stroke
@@ -276,7 +284,7 @@ class TwistingStrokeSystem(PrescribedStrokeSystem):
     def _wing_coordinates(self, y):
         """Each wing's ``(q, q̇)`` = ((ψ, φ_1…φ_m), rates)."""
         psi, _, psid, _ = self._split(y)
-        return [(jnp.concatenate([psi[i : i + 1], p]), jnp.concatenate([psid[i : i + 1], pd]))
+        return [(xp.concatenate([psi[i : i + 1], p]), xp.concatenate([psid[i : i + 1], pd]))
                 for i, (p, pd) in enumerate(self._twist_split(y))]  # fmt: skip
 
     # -- loads ------------------------------------------------------------------------------
@@ -319,24 +327,32 @@ class TwistingStrokeSystem(PrescribedStrokeSystem):
         for tw, (psi_k, _, _, m) in zip(self.twists, self.strip_loads(t, y), strict=True):
             # ∂ω_k/∂ψ̇_k = x_W and ∂ω_k/∂φ̇ = (0, −cos ψ_k, sin ψ_k)
             m_psi = m[:, 0]
-            m_phi = -m[:, 1] * jnp.cos(psi_k) + m[:, 2] * jnp.sin(psi_k)
-            out.append((jnp.concatenate([jnp.sum(m_psi)[None], tw.aero_shape.T @ m_psi]),
-                        jnp.sum(m_phi)))  # fmt: skip
+            m_phi = -m[:, 1] * xp.cos(psi_k) + m[:, 2] * xp.sin(psi_k)
+            out.append((xp.concatenate([xp.atleast_1d(xp.sum(m_psi)), tw.aero_shape.T @ m_psi]),
+                        xp.sum(m_phi)))  # fmt: skip
         return out
 
     # -- equations of motion ------------------------------------------------------------------
-    def _wing_accelerations(self, t, y):
-        """Each wing's q̈ (m + 1,) [rad/s²]."""
+    def wing_equations(self, t, y):
+        """Each wing's ``(M, F)``: its mass matrix (m + 1, m + 1) [kg m²] and the forces
+        on its coordinates (m + 1,) [N m] (air, twist stiffness, root moment and the
+        stroke's inertial load), so that ``M q̈ = F``."""
         _, phid, phidd = self.stroke.angle(t)
         m_root, _, _ = self.root_moments(y)
         out = []
         for i, (tw, (q, _), (q_air, _)) in enumerate(
             zip(self.twists, self._wing_coordinates(y), self._generalized_aero(t, y), strict=True)
         ):
-            elastic = jnp.concatenate([jnp.zeros(1), -tw.stiffness() @ q[1:]])
-            Q = q_air + elastic + jnp.zeros_like(q).at[0].set(m_root[i])
-            out.append(jnp.linalg.solve(tw.mass_matrix(), Q + tw.inertial_force(q, phid, phidd)))
+            elastic = xp.concatenate([xp.zeros(1, like=q), -tw.stiffness() @ q[1:]])
+            root = xp.concatenate([xp.atleast_1d(m_root[i]), xp.zeros(tw.n_nodes, like=q)])
+            out.append(
+                (tw.mass_matrix(), q_air + elastic + root + tw.inertial_force(q, phid, phidd))
+            )
         return out
+
+    def _wing_accelerations(self, t, y):
+        """Each wing's q̈ (m + 1,) [rad/s²]."""
+        return [jnp.linalg.solve(M, F) for M, F in self.wing_equations(t, y)]
 
     def accelerations(self, t, y):
         """``(ψ̈, θ̈)`` [rad/s²], each (n_wings,) (the twists' in :meth:`vector_field`)."""

@@ -74,8 +74,10 @@ actuator turns the 25 mm main shaft directly, 0.9 mm with the optimised linkage)
 the wing root the band of twist is ``t(a + δ) − t(a − δ)``, about
 ``2δ r_arm cos a / (r3 cos t)``.
 
-Everything is ``jax.numpy``: properties and methods are jittable, differentiable and
-broadcast over array-valued fields (a grid of designs is one ``TECLinkage``).
+Properties and methods broadcast over array-valued fields (a grid of designs is one
+``TECLinkage``); eqs. (1)–(8) and the twist map are written with :mod:`wingbeat.xp`, so
+they are numpy for numbers, ``jax.numpy`` (jittable, differentiable) for JAX arrays and
+CasADi expressions for symbols.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wingbeat import xp
 from wingbeat.errors import AssemblyError, ParameterError
 
 __all__ = ["ARMS", "TECLinkage"]
@@ -171,41 +174,41 @@ class TECLinkage(eqx.Module):
     @property
     def r1(self):
         """Rolling linkage (arm) length ``r1 = r3 sin θ3 / sin θ1`` [m], eq. (1)."""
-        return self.shaft_length * jnp.sin(self.design_twist) / jnp.sin(self.theta1)
+        return self.shaft_length * xp.sin(self.design_twist) / xp.sin(self.theta1)
 
     @property
     def theta4(self):
         """Rolling linkage rotation angle ``θ4 = asin(r3 sin θ3 / r1)`` [rad], eq. (5)."""
-        return jnp.arcsin(self.shaft_length * jnp.sin(self.design_twist) / self.r1)
+        return xp.arcsin(self.shaft_length * xp.sin(self.design_twist) / self.r1)
 
     @property
     def l1(self):
         """Rolling linkage margin length ``l1 = r1 (1 − cos θ1)`` [m], eq. (2)."""
-        return self.r1 * (1.0 - jnp.cos(self.theta1))
+        return self.r1 * (1.0 - xp.cos(self.theta1))
 
     @property
     def h1(self):
         """Upper (rolling) actuator to main wing axis, eq. (4) [m]:
         ``h1 = r3 cos θ3 − √(r1² − r3² sin² θ3)`` (NaN where the root is not real)."""
         r3, t3 = self.shaft_length, self.design_twist
-        return r3 * jnp.cos(t3) - jnp.sqrt(self.r1**2 - (r3 * jnp.sin(t3)) ** 2)
+        return r3 * xp.cos(t3) - xp.sqrt(self.r1**2 - (r3 * xp.sin(t3)) ** 2)
 
     @property
     def _r2_denominator(self):
         """``sin θ2 + sin θ4 (cos θ2 − 1)`` [-], eq. (7)'s denominator."""
-        return jnp.sin(self.theta2) + jnp.sin(self.theta4) * (jnp.cos(self.theta2) - 1.0)
+        return xp.sin(self.theta2) + xp.sin(self.theta4) * (xp.cos(self.theta2) - 1.0)
 
     @property
     def r2(self):
         """Pitching-yawing linkage (arm) length [m], eq. (7):
         ``r2 = sin θ4 · r1 (2 − cos θ1) / (sin θ2 + sin θ4 (cos θ2 − 1))``."""
-        num = jnp.sin(self.theta4) * self.r1 * (2.0 - jnp.cos(self.theta1))
+        num = xp.sin(self.theta4) * self.r1 * (2.0 - xp.cos(self.theta1))
         return num / self._r2_denominator
 
     @property
     def l2(self):
         """Pitching linkage margin length ``l2 = r2 (1 − cos θ2)`` [m], eq. (3)."""
-        return self.r2 * (1.0 - jnp.cos(self.theta2))
+        return self.r2 * (1.0 - xp.cos(self.theta2))
 
     @property
     def h3(self):
@@ -216,7 +219,7 @@ class TECLinkage(eqx.Module):
     def h2(self):
         """Lower (pitching-yawing) actuator to main wing axis [m], eq. (8):
         ``h2 = h1 + (r1 + h3) cos θ4 + r2 cos θ2``."""
-        return self.h1 + (self.r1 + self.h3) * jnp.cos(self.theta4) + self.r2 * jnp.cos(self.theta2)
+        return self.h1 + (self.r1 + self.h3) * xp.cos(self.theta4) + self.r2 * xp.cos(self.theta2)
 
     @property
     def mean_length(self):
@@ -240,7 +243,8 @@ class TECLinkage(eqx.Module):
         """
         keys = ("shaft_length", "design_twist", "theta1", "theta2", "shaft_spacing")
         keys += ("r1", "r2", "l1", "l2", "h1", "h2", "h3", "theta4", "mean_length")
-        return {k: float(getattr(self, k)) for k in (*keys, "length_difference")}
+        with np.errstate(divide="ignore", invalid="ignore"):  # a degenerate design: inf, NaN
+            return {k: float(getattr(self, k)) for k in (*keys, "length_difference")}
 
     # -- arm angle <-> shaft twist --------------------------------------------------------
     def arm_length(self, arm: str = "pitch_yaw"):
@@ -282,7 +286,22 @@ class TECLinkage(eqx.Module):
             Which actuator.
         """
         r = self.effective_arm(arm)
-        return jnp.arcsin(r * jnp.sin(arm_angle) / self.shaft_length)
+        return xp.arcsin(r * xp.sin(arm_angle) / self.shaft_length)
+
+    def twist_derivative(self, arm_angle, arm: str = "pitch_yaw"):
+        """``dt/da = r_arm cos a / √(r3² − r_arm² sin² a)`` [-]: the closed form of
+        :meth:`twist_ratio` (no autodiff, so it also builds CasADi expressions from
+        :mod:`wingbeat.xp` symbols); NaN where ``|r_arm sin a| > r3``.
+
+        Parameters
+        ----------
+        arm_angle : float or array
+            Actuator arm angle ``a`` [rad].
+        arm : {"pitch_yaw", "roll"}
+            Which actuator.
+        """
+        r = self.effective_arm(arm)
+        return r * xp.cos(arm_angle) / xp.sqrt(self.shaft_length**2 - (r * xp.sin(arm_angle)) ** 2)
 
     def arm_angle(self, twist, arm: str = "pitch_yaw"):
         """Arm angle ``a = asin(r3 sin t / r_arm)`` [rad] that gives a shaft twist
@@ -411,7 +430,8 @@ class TECLinkage(eqx.Module):
                  "shaft tip's lateral offset r3 sin(theta3) (eq. 4: h1 is not real)",
                  f"r1 = {_mm(r1)} at theta1 = {_deg(t1)}",
                  f"r1 >= {_mm(offset)}: 0 < theta1 < 90 deg")  # fmt: skip
-        den = float(self._r2_denominator)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            den = float(self._r2_denominator)
         if not den > 0:
             fail("r2", "eq. 7's denominator sin(theta2) + sin(theta4)(cos(theta2) - 1) is not "
                  "positive: r2 would be negative or infinite",
