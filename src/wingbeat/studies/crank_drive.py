@@ -3,6 +3,14 @@ crank-slider whose only coordinate is the crank angle. The steady state at the o
 point (sampled in crank angle, Floquet multiplier by Liouville's formula) plus every trade
 study the design asks for, and the sweep point of ``wingbeat sweep``.
 
+A :class:`~wingbeat.dynamics.crank_drive.CrankDrive` (every bundled crank case) runs on
+the CasADi engine (:mod:`wingbeat.analysis.crank_engine`: the steady cycle, the start-up
+transient and the gear-ratio study; the phase portraits and the aerodynamic torque cycle
+are numpy), so a run compiles no JAX program; another crank system (a
+:class:`~wingbeat.dynamics.flapping.FlappingSystem` with one crank coordinate) goes
+through the JAX solvers of :mod:`wingbeat.analysis.crank_orbit`, as do the batched sweep
+point below and the sensitivity studies.
+
 :func:`run` calls the solvers and returns a frozen :class:`CrankDriveRun`;
 :mod:`wingbeat.reports.crank_drive` turns it into tables, figures and files.
 :func:`wingbeat.studies.vehicle.run` sends a design here when its system has that
@@ -15,7 +23,13 @@ from dataclasses import dataclass
 
 import equinox as eqx
 import jax
+import numpy as np
 
+from wingbeat.analysis.crank_engine import (
+    engine_simulate,
+    engine_steady_state,
+    is_engine_crank_drive,
+)
 from wingbeat.analysis.crank_orbit import (
     PeriodicOrbit,
     Trajectory,
@@ -24,6 +38,7 @@ from wingbeat.analysis.crank_orbit import (
     simulate,
 )
 from wingbeat.design.vehicle import ResolvedVehicle
+from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.programs import stored_jit
 from wingbeat.structures import WingStrength, material, wing_root_strength
 from wingbeat.studies.crank_studies import (
@@ -52,7 +67,11 @@ class CrankDriveRun:
 
 def is_crank_drive(system) -> bool:
     """True for an autonomous system whose one coordinate is an advancing crank angle."""
-    return bool(system.autonomous and len(system.state_names) == 2 and system.shift[0] != 0)
+    if isinstance(system, CrankDrive):  # always (and its ``shift`` is a JAX array)
+        return True
+    return bool(
+        system.autonomous and len(system.state_names) == 2 and np.asarray(system.shift)[0] != 0
+    )
 
 
 def wing_stroke_inertia(model) -> float:
@@ -75,13 +94,15 @@ def run_crank_drive(resolved: ResolvedVehicle, progress=None) -> CrankDriveRun:
     say = progress or (lambda _msg: None)
     d = resolved.design
     model = resolved.system
+    engine = is_engine_crank_drive(model)  # else the JAX solvers
     say("periodic steady state")
-    orbit = crank_steady_state(model)
+    orbit = engine_steady_state(model) if engine else crank_steady_state(model)
     st = d.studies
     transient = portraits = gears = cycle = strength = None
     if st.transient is not None:
         say("start-up transient")
-        transient = simulate(model, st.transient.duration)
+        solve = engine_simulate if engine else simulate
+        transient = solve(model, st.transient.duration)
     if st.phase_portraits is not None:
         say("phase-portrait grid")
         pp = st.phase_portraits

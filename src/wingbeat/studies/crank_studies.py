@@ -2,13 +2,17 @@
 
 - :func:`phase_portrait_grid` — kinematic phase portraits over l0/a × R/a with a
   verdict per cell (smooth, non-smooth, singular, cannot assemble).
-- :func:`gear_study` — periodic steady state over gear ratio × voltage, batched
-  with ``jax.vmap``: flapping frequency, maximum motor torque and speed.
+- :func:`gear_study` — periodic steady state over gear ratio × voltage: flapping
+  frequency, maximum motor torque and speed. A :class:`CrankDrive` is solved on the
+  CasADi engine, one orbit per grid point, each warm-started from its converged
+  neighbour (:func:`wingbeat.analysis.crank_engine.engine_steady_state`); any other
+  crank system by the JAX orbit batched with ``jax.vmap``.
 - :func:`aero_torque_cycle` — aerodynamic torque over one cycle at a fixed crank
   speed for several free streams.
 
-All return frozen result objects with ``to_xarray()``; failed points carry NaN
-and a reason instead of raising.
+The phase portraits and the torque cycle are kinematics and the components' closed
+forms, evaluated with numpy through :mod:`wingbeat.xp`. All return frozen result
+objects with ``to_xarray()``; failed points carry NaN and a reason instead of raising.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
+from wingbeat.analysis.crank_engine import engine_steady_state, is_engine_crank_drive
 from wingbeat.analysis.crank_orbit import operating_point, orbit_metrics
 from wingbeat.dynamics.crank_drive import CrankDrive
 from wingbeat.mechanisms.crank_slider import CrankSlider
@@ -88,14 +93,6 @@ class PhasePortraitGrid:
         )
 
 
-@stored_jit
-def _portrait(crank_radius, rod_length, theta):
-    """φ(θ), ∂φ/∂θ [rad] and the stroke amplitude of the crank-slider with a = 1 (one
-    compiled program for every cell of the grid)."""
-    mech = CrankSlider(a=1.0, crank_radius=crank_radius, rod_length=rod_length)
-    return mech.phi(theta), mech.dphi_dtheta(theta), mech.stroke_amplitude
-
-
 def phase_portrait_grid(
     rod_ratios, crank_ratios, smoothness_limit: float = 2.0, n_samples: int = 721, rel_tol=1e-9
 ) -> PhasePortraitGrid:
@@ -131,10 +128,9 @@ def phase_portrait_grid(
             if abs(lr - rr) <= rel_tol * rr:
                 verdict[i, j] = SINGULAR
                 continue
-            CrankSlider(a=1.0, crank_radius=rr, rod_length=lr)  # its assembly checks
-            angles = _portrait(jnp.float64(rr), jnp.float64(lr), jnp.asarray(theta))
-            phi[i, j], dphi[i, j] = np.asarray(angles[0]), np.asarray(angles[1])
-            amp[i, j] = float(angles[2])
+            mech = CrankSlider(a=1.0, crank_radius=float(rr), rod_length=float(lr))  # checks
+            phi[i, j], dphi[i, j] = mech.phi(theta), mech.dphi_dtheta(theta)  # numpy (xp)
+            amp[i, j] = float(mech.stroke_amplitude)
             peak[i, j] = np.max(np.abs(dphi[i, j])) / amp[i, j]
             verdict[i, j] = NON_SMOOTH if peak[i, j] > smoothness_limit else SMOOTH
     return PhasePortraitGrid(rods, cranks, theta, phi, dphi, amp, peak, verdict)
@@ -215,8 +211,19 @@ def _batched_metrics(model, gear_ratios, voltages):
     return jax.vmap(jax.vmap(one, in_axes=(None, 0)), in_axes=(0, None))(gear_ratios, voltages)
 
 
-def gear_study(model, gear_ratios, voltages) -> GearStudyResult:
+def gear_study(model, gear_ratios, voltages, n_samples: int = 361) -> GearStudyResult:
     """Steady flapping over a grid of gear ratio × voltage (the model is not modified).
+
+    A :class:`CrankDrive` is solved on the CasADi engine, one orbit per grid point
+    (:func:`~wingbeat.analysis.crank_engine.engine_steady_state` at its tolerances,
+    ``n_samples`` a turn), the grid walked voltage by voltage along each gear ratio:
+    a point starts from the converged cycle of the point before it (the lower voltage at
+    the same gear ratio, else the same voltage at the gear ratio before), scaled by the
+    two no-load speeds, and from a transient of crank turns if it has no converged
+    neighbour or Newton fails from there. Any other crank system goes through the JAX
+    orbit, batched with ``jax.vmap``. A point without a steady cycle has NaN metrics,
+    ``ok = False`` and the reason (:data:`NO_STEADY_CYCLE`, and on the engine the
+    solver's own reason after it).
 
     Parameters
     ----------
@@ -227,7 +234,37 @@ def gear_study(model, gear_ratios, voltages) -> GearStudyResult:
         N_g values [-].
     voltages : sequence of float
         Motor voltages [V].
+    n_samples : int
+        Samples of each cycle, uniform in crank angle (the peaks are the samples' largest).
     """
+    if not is_engine_crank_drive(model):
+        return _jax_gear_study(model, gear_ratios, voltages)
+    g = np.asarray(gear_ratios, dtype=float).reshape(-1)
+    v = np.asarray(voltages, dtype=float).reshape(-1)
+    where = operating_point(model)
+    shape = (g.size, v.size)
+    freq, tmax, smax, mu = (np.full(shape, np.nan) for _ in range(4))
+    ok = np.zeros(shape, dtype=bool)
+    reason = np.full(shape, "", dtype=object)
+    cycles: dict = {}  # (i, j) -> the converged PeriodicOrbit there
+    for i, gi in enumerate(g):
+        for j, vj in enumerate(v):
+            warm = cycles.get((i, j - 1)) or cycles.get((i - 1, j))
+            point = eqx.tree_at(where, model, (float(gi), float(vj)))
+            o = engine_steady_state(point, n_samples=n_samples, warm_from=warm)
+            if not o.success:
+                reason[i, j] = f"{NO_STEADY_CYCLE}: {o.message}"
+                continue
+            cycles[(i, j)] = o
+            ok[i, j] = True
+            freq[i, j], mu[i, j] = o.frequency, o.floquet_multiplier
+            tmax[i, j], smax[i, j] = o.max_motor_torque, o.max_motor_speed
+    return GearStudyResult(g, v, freq, tmax, smax, mu, ok, reason.astype(str))
+
+
+def _jax_gear_study(model, gear_ratios, voltages) -> GearStudyResult:
+    """:func:`gear_study` of a crank system the engine has no equations for: the JAX
+    orbit of every point in one ``vmap``."""
     g = jnp.asarray(gear_ratios, dtype=float)
     v = jnp.asarray(voltages, dtype=float)
     model = eqx.tree_at(operating_point(model), model, (jnp.asarray(1.0), jnp.asarray(1.0)))
@@ -278,7 +315,8 @@ class AeroTorqueCycle:
 
 
 def aero_torque_cycle(model, flap_frequency: float, free_streams, n_samples: int = 401):
-    """Torque over one cycle with the crank turning steadily at ``flap_frequency`` [Hz].
+    """Torque over one cycle with the crank turning steadily at ``flap_frequency`` [Hz]
+    (the crank-slider's kinematics and the wing's closed-form torque, in numpy).
 
     Parameters
     ----------
@@ -289,6 +327,8 @@ def aero_torque_cycle(model, flap_frequency: float, free_streams, n_samples: int
         Crank (= flapping) frequency [Hz].
     free_streams : sequence of float
         In-plane free-stream speeds [m/s].
+    n_samples : int
+        Samples over the cycle, uniform in time.
     """
     omega = 2 * np.pi * flap_frequency
     t = np.linspace(0.0, 1.0 / flap_frequency, n_samples)
@@ -297,21 +337,20 @@ def aero_torque_cycle(model, flap_frequency: float, free_streams, n_samples: int
         mechanism, wing_aero = model.mechanism, model.aero
     else:
         mechanism, wing_aero = model.kinematics.mechanism, model.wings[0].aero
+    mechanism, wing_aero = _numbers(mechanism), _numbers(wing_aero)
     speeds = np.asarray(free_streams, dtype=float)
-    phi, phi_dot, tau = (np.asarray(x) for x in _aero_torques(
-        mechanism, wing_aero, jnp.asarray(theta), jnp.float64(omega), jnp.asarray(speeds)))  # fmt: skip
+    phi = np.asarray(mechanism.phi(theta), dtype=float)
+    phi_dot = np.asarray(mechanism.dphi_dtheta(theta), dtype=float) * omega
+    tau = np.array(
+        [eqx.tree_at(lambda a: a.v_inf, wing_aero, float(v)).resisting_torque(phi_dot)
+         for v in speeds], dtype=float,
+    ).reshape(speeds.size, t.size)  # fmt: skip
     return AeroTorqueCycle(float(flap_frequency), speeds, t, phi, phi_dot, tau)
 
 
-@stored_jit
-def _aero_torques(mechanism, wing_aero, theta, omega, speeds):
-    """φ(θ) [rad], φ̇ [rad/s] at crank speed ``omega`` and the resisting torque [N·m] at
-    each free stream of ``speeds`` [m/s] (free streams × samples): one compiled program."""
-    phi = mechanism.phi(theta)
-    phi_dot = mechanism.dphi_dtheta(theta) * omega
-
-    def torque(v):
-        aero = eqx.tree_at(lambda a: a.v_inf, wing_aero, v)
-        return aero.resisting_torque(phi_dot)
-
-    return phi, phi_dot, jax.vmap(torque)(speeds)
+def _numbers(component):
+    """``component`` with each JAX array among its numbers as a numpy array, so that its
+    :mod:`wingbeat.xp` methods evaluate in numpy (no JAX program)."""
+    return jax.tree_util.tree_map(
+        lambda x: np.asarray(x) if isinstance(x, jax.Array) else x, component
+    )
