@@ -24,10 +24,30 @@ import time
 from dataclasses import dataclass, field
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["IntegratorSettings", "OdeEquations"]
+__all__ = ["IntegratorSettings", "OdeEquations", "run_integrator"]
 
 log = logging.getLogger(__name__)
+
+
+_CVODES_CODES = ("CV_TOO_MUCH_WORK", "CV_CONV_FAILURE", "CV_ERR_FAILURE",
+                 "CV_FIRST_RHSFUNC_ERR", "CV_RHSFUNC_FAIL", "CV_REPTD_RHSFUNC_ERR")  # fmt: skip
+
+
+def run_integrator(F: ca.Function, x0, p):
+    """``(xf, "")`` of one integrator call, or ``(None, reason)`` when CVODES stops
+    (its return code, e.g. ``CV_TOO_MUCH_WORK``) or the state is not finite."""
+    try:
+        out = np.asarray(F(x0=x0, p=p)["xf"])
+    except RuntimeError as exc:
+        text = str(exc)
+        reason = next((c for c in _CVODES_CODES if c in text),
+                      text.splitlines()[-1] if text else "CVODES failed")  # fmt: skip
+        return None, f"integration failed ({reason})"
+    if not np.all(np.isfinite(out)):
+        return None, "integration failed (non-finite state)"
+    return out, ""
 
 
 @dataclass(frozen=True)
@@ -103,6 +123,13 @@ class OdeEquations:
     def n_parameters(self) -> int:
         """n_p, the number of parameters."""
         return int(self.p.numel())
+
+    def memo(self, key, build):
+        """``build()`` once per ``key``, kept with the equations (integrators and functions
+        that solvers derive from them)."""
+        if key not in self._cache:
+            self._cache[key] = build()
+        return self._cache[key]
 
     # -- functions ------------------------------------------------------------------------
     def _function_options(self) -> dict:

@@ -54,6 +54,7 @@ import casadi as ca
 import numpy as np
 
 from wingbeat.engine.ode import IntegratorSettings, OdeEquations
+from wingbeat.engine.ode import run_integrator as _integrate
 from wingbeat.engine.solve import Orbit
 
 __all__ = ["AutonomousOrbit", "periodic_orbit"]
@@ -135,35 +136,18 @@ class AutonomousOrbit(Orbit):
 # ----------------------------------------------------------------------------------------
 # helpers
 # ----------------------------------------------------------------------------------------
-def _integrate(F, x0, pT):
-    """``xf`` of one integrator call, or (None, reason)."""
-    try:
-        out = np.asarray(F(x0=x0, p=pT)["xf"])
-    except RuntimeError as exc:
-        text = str(exc)
-        reason = text.splitlines()[-1] if text else "CVODES failed"
-        for code in ("CV_TOO_MUCH_WORK", "CV_CONV_FAILURE", "CV_ERR_FAILURE",
-                     "CV_FIRST_RHSFUNC_ERR", "CV_RHSFUNC_FAIL", "CV_REPTD_RHSFUNC_ERR"):  # fmt: skip
-            if code in text:
-                reason = code
-                break
-        return None, f"integration failed ({reason})"
-    if not np.all(np.isfinite(out)):
-        return None, "integration failed (non-finite state)"
-    return out, ""
-
-
 def _liouville_flow(eq: OdeEquations, settings: IntegratorSettings) -> ca.Function:
     """CVODES over one period of ``(x, ℓ)``, ``dℓ/dτ = T tr(∂f/∂y)`` (cached on ``eq``)."""
-    key = ("orbit.liouville", settings)
-    if key not in eq._cache:
+
+    def build():
         tau, T, ell = ca.SX.sym("tau"), ca.SX.sym("T"), ca.SX.sym("ell")
         f = ca.substitute(eq.ydot, eq.t, tau * T)
         div = ca.trace(ca.jacobian(f, eq.y))
         dae = {"x": ca.vertcat(eq.y, ell), "p": ca.vertcat(eq.p, T), "t": tau,
                "ode": T * ca.vertcat(f, div)}  # fmt: skip
-        eq._cache[key] = ca.integrator("liouville", "cvodes", dae, 0.0, [1.0], settings.options())
-    return eq._cache[key]
+        return ca.integrator("liouville", "cvodes", dae, 0.0, [1.0], settings.options())
+
+    return eq.memo(("orbit.liouville", settings), build)
 
 
 def _scale_from(samples, y_ref):

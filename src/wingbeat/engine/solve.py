@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wingbeat.engine.ode import IntegratorSettings, OdeEquations
+from wingbeat.engine.ode import run_integrator as _integrate
 
 __all__ = ["Orbit", "Trajectory", "periodic_steady_state", "simulate"]
 
@@ -140,24 +141,6 @@ def _check(eq: OdeEquations, y, p):
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(p))):
         raise ValueError("the initial state and the parameters must be finite")
     return y, p
-
-
-def _integrate(F, y0, pT):
-    """``xf`` of one integrator call, or (None, reason)."""
-    try:
-        out = np.asarray(F(x0=y0, p=pT)["xf"])
-    except RuntimeError as exc:
-        text = str(exc)
-        reason = text.splitlines()[-1] if text else "CVODES failed"
-        for code in ("CV_TOO_MUCH_WORK", "CV_CONV_FAILURE", "CV_ERR_FAILURE",
-                     "CV_FIRST_RHSFUNC_ERR", "CV_RHSFUNC_FAIL", "CV_REPTD_RHSFUNC_ERR"):  # fmt: skip
-            if code in text:
-                reason = code
-                break
-        return None, f"integration failed ({reason})"
-    if not np.all(np.isfinite(out)):
-        return None, "integration failed (non-finite state)"
-    return out, ""
 
 
 def simulate(eq: OdeEquations, y0, t_end: float, p, n_samples: int = 2001,
