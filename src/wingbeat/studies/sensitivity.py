@@ -730,7 +730,7 @@ def _steady_evaluator(metric, core, names):
             "rtol": solver.rtol * CHECK_TOLERANCE_FACTOR,
             "atol": solver.absolute_tolerance * CHECK_TOLERANCE_FACTOR,
         })  # fmt: skip
-        sol = solve(system, tight)
+        sol = solve(system, tight, engine=False)  # the solver the derivatives go through
         if not sol.success:
             return None
         m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))
