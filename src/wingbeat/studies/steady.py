@@ -23,6 +23,14 @@ def engine_equations(system):
 
     if type(system) is not FlappingSystem:
         return None
+    from wingbeat.dynamics.hybrid import HybridKinematics
+
+    # kept on JAX for now although its equations are ported (tests/unit/test_engine_hybrid.py):
+    # its sensitivity check (the Floquet modulus's derivative against central differences,
+    # tests/validation/test_sensitivities.py) missed 1e-3 with the run's orbit from the
+    # engine and the derivatives through JAX; it moves when the sensitivities do
+    if type(system.kinematics) is HybridKinematics:
+        return None
     from wingbeat.dynamics.flapping_equations import (
         NotPorted,
         flapping_equations,
