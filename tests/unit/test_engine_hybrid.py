@@ -76,10 +76,10 @@ def test_one_equation_set_per_structure(case):
     # the control position is a parameter, not a constant of the equations
     names = eqs["correlated_design"].parameter_names
     assert "kinematics.delta2" in names and "drives[0].frequency" in names
-    # so the case's steady states and cycles run on the engine (studies.steady.solve)
+    # the run keeps this structure on JAX until the sensitivities move (studies.steady)
     from wingbeat.studies.steady import engine_equations
 
-    assert engine_equations(d.system)[0] is eqs["correlated_design"]
+    assert engine_equations(d.system) is None
 
 
 def test_equations_equal_the_recorded_jax_ones(case, reference):
