@@ -24,14 +24,12 @@ def engine_equations(system):
     if type(system) is not FlappingSystem:
         return None
     from wingbeat.dynamics.hybrid import HybridKinematics
-    from wingbeat.dynamics.mfi_thorax import ThoraxKinematics
 
-    # kept on JAX for now although their equations are ported (tests/unit/test_engine_hybrid.py,
-    # test_engine_mfi.py): their sensitivity checks (exact derivatives through JAX against
-    # central differences, tests/validation/test_sensitivities*.py) missed 1e-3 (hybrid's
-    # Floquet modulus) and 1e-5 (mfi-thorax) with orbits from the engine; they move when
-    # the sensitivities do
-    if type(system.kinematics) in (HybridKinematics, ThoraxKinematics):
+    # kept on JAX for now although its equations are ported (tests/unit/test_engine_hybrid.py):
+    # its sensitivity check (the Floquet modulus's derivative through JAX against central
+    # differences, tests/validation/test_sensitivities.py) missed 1e-3 with the run's
+    # orbit from the engine; it moves when the sensitivities do
+    if type(system.kinematics) is HybridKinematics:
         return None
     from wingbeat.dynamics.flapping_equations import (
         NotPorted,
