@@ -36,7 +36,7 @@ import numpy as np
 
 from wingbeat import xp
 from wingbeat.engine.ode import OdeEquations
-from wingbeat.engine.tree import parameters, structure_key, symbolic_twin
+from wingbeat.engine.tree import parameters, structure_key, symbolic_model
 
 __all__ = [
     "SHIFT",
@@ -111,9 +111,7 @@ def crank_angle_equations(system, jit: bool = False) -> OdeEquations:
 
 def _build(system, jit: bool) -> OdeEquations:
     t_start = time.perf_counter()
-    params = parameters(system)
-    p = ca.SX.sym("p", len(params))
-    twin = symbolic_twin(system, xp.symbols(p))
+    params, p, twin = symbolic_model(system)
     t, theta, w = ca.SX.sym("t"), ca.SX.sym("theta"), ca.SX.sym("theta_dot")
     TH, W = xp.Sym(theta), xp.Sym(w)
 

@@ -34,7 +34,7 @@ from wingbeat.aero.motion import WingMotion
 from wingbeat.dynamics.wing_kinematics import MIRROR_Y, R_BS_RIGHT, stroke_rotation
 from wingbeat.engine.linalg import constrained_solve, spd_solve
 from wingbeat.engine.ode import OdeEquations
-from wingbeat.engine.tree import parameters, structure_key, symbolic_twin
+from wingbeat.engine.tree import parameters, structure_key, symbolic_model
 
 __all__ = ["NotPorted", "flapping_equations", "flapping_parameters"]
 
@@ -121,9 +121,7 @@ def flapping_equations(system, jit: bool = False) -> OdeEquations:
 
 def _build(system, jit: bool) -> OdeEquations:
     t_start = time.perf_counter()
-    params = parameters(system)
-    p = ca.SX.sym("p", len(params))
-    twin = symbolic_twin(system, xp.symbols(p))
+    params, p, twin = symbolic_model(system)
     n = len(system.coordinate_names)
     q, qd, t = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("t")
     Q = xp.symbols(q)

@@ -59,7 +59,7 @@ from wingbeat.aero.motion import WingMotion
 from wingbeat.dynamics.wing_kinematics import stroke_rotation
 from wingbeat.engine.linalg import spd_solve
 from wingbeat.engine.ode import OdeEquations
-from wingbeat.engine.tree import parameters, structure_key, symbolic_twin
+from wingbeat.engine.tree import parameters, structure_key, symbolic_model
 
 __all__ = ["prescribed_equations", "prescribed_parameters"]
 
@@ -120,9 +120,7 @@ def _pitch_terms(inertia_W):
 
 def _build(system, jit: bool) -> OdeEquations:
     t_start = time.perf_counter()
-    params = parameters(system)
-    p = ca.SX.sym("p", len(params))
-    twin = symbolic_twin(system, xp.symbols(p))
+    params, p, twin = symbolic_model(system)
     if getattr(twin, "twists", ()):
         t, y, ydot, outputs = _twisting(twin, system.n_aero_states)
     else:

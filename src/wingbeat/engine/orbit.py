@@ -360,6 +360,24 @@ def periodic_orbit(
     var = eq.flow((1.0,), True, settings)
     eye = np.eye(m).ravel(order="F")
     y0, A, prev = y_ref.copy(), None, np.inf
+
+    def jacobian_here(y0, T):
+        """Newton's matrix at ``(y0, T)``, or ``(None, the failed result)``."""
+        A, why = _jacobian(var, eq, y0, T, p, sc, normal, t_ref)
+        if A is None:
+            timings["newton"] = time.perf_counter() - t0
+            return None, failed(f"shooting {why}")
+        book["jacs"] += 1
+        return A, None
+
+    def step(A, r, phase):
+        """Newton's step for residual ``(r, phase)``, or ``(None, the failed result)``."""
+        try:
+            return np.linalg.solve(A, -np.concatenate([r, [phase]])), None
+        except np.linalg.LinAlgError:
+            timings["newton"] = time.perf_counter() - t0
+            return None, failed(_SINGULAR)
+
     while True:
         pT = np.concatenate([p, [T]])
         out, why = _integrate(one, y0, pT)
@@ -377,16 +395,12 @@ def periodic_orbit(
             return failed(f"shooting did not converge (residual {res:.2e} after "
                           f"{book['iters']} Newton steps)")  # fmt: skip
         if A is None or res > 0.25 * prev:
-            A, why = _jacobian(var, eq, y0, T, p, sc, normal, t_ref)
+            A, failure = jacobian_here(y0, T)
             if A is None:
-                timings["newton"] = time.perf_counter() - t0
-                return failed(f"shooting {why}")
-            book["jacs"] += 1
-        try:
-            dz = np.linalg.solve(A, -np.concatenate([r, [phase]]))
-        except np.linalg.LinAlgError:
-            timings["newton"] = time.perf_counter() - t0
-            return failed(_SINGULAR)
+                return failure
+        dz, failure = step(A, r, phase)
+        if dz is None:
+            return failure
         y0 = y0 + dz[:m] * sc
         T = T + dz[m] * t_ref
         book["period"] = T
@@ -400,16 +414,12 @@ def periodic_orbit(
     # long transient, may pass it with a period interpolated between samples); the step
     # removes nearly all of it (the closed forms at rtol 1e-10: period error 2e-8 → 4e-11;
     # the apparatus at rtol 1e-9, converged by its transient: 2e-7 → 3e-10)
-    A, why = _jacobian(var, eq, y0, T, p, sc, normal, t_ref)
+    A, failure = jacobian_here(y0, T)
     if A is None:
-        timings["newton"] = time.perf_counter() - t0
-        return failed(f"shooting {why}")
-    book["jacs"] += 1
-    try:
-        dz = np.linalg.solve(A, -np.concatenate([r, [phase]]))
-    except np.linalg.LinAlgError:
-        timings["newton"] = time.perf_counter() - t0
-        return failed(_SINGULAR)
+        return failure
+    dz, failure = step(A, r, phase)
+    if dz is None:
+        return failure
     y0, T = y0 + dz[:m] * sc, T + dz[m] * t_ref
     timings["newton"] = time.perf_counter() - t0
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Parameters", "parameters", "structure_key", "symbolic_twin"]
+__all__ = ["Parameters", "parameters", "structure_key", "symbolic_model", "symbolic_twin"]
 
 
 @dataclass(frozen=True)
@@ -175,3 +175,16 @@ def structure_key(model) -> tuple:
 
     typed(model, "")
     return tuple(parts)
+
+
+def symbolic_model(model):
+    """``(parameters, p, twin)``: the model's :class:`Parameters`, a CasADi SX column ``p``
+    of that many symbols, and :func:`symbolic_twin` of the model in them — what every
+    equation builder starts from."""
+    import casadi as ca
+
+    from wingbeat.xp import symbols
+
+    params = parameters(model)
+    p = ca.SX.sym("p", len(params))
+    return params, p, symbolic_twin(model, symbols(p))
