@@ -206,6 +206,52 @@ def test_simulation_conserves_a_pendulums_energy():
     assert tr.to_xarray()["state"].shape == (401, 2)
 
 
+def test_orbit_derivatives_of_a_forced_oscillator_are_the_closed_forms(oscillator):
+    """dy*/d log p against the closed-form orbit's (differenced at h = 1e-6, error ~1e-10)
+    and the monodromy's derivative through the largest multiplier modulus
+    ρ = exp(−ζωT) against its closed form, along the four log-parameters (Ω with
+    T = 2π/Ω, the period moving with it)."""
+    from wingbeat.analysis.sensitivity import floquet_modulus_derivative
+    from wingbeat.engine.sensitivity import orbit_derivatives
+
+    pv = np.array([2 * np.pi * 3, 0.1, 1.0, 2 * np.pi * 2])
+    period = 2 * np.pi / pv[3]
+    st = IntegratorSettings(rtol=1e-10, atol=1e-13)
+    o = periodic_steady_state(oscillator, period, pv, transient_periods=5, settings=st,
+                              n_samples=2)  # fmt: skip
+    directions = np.vstack([np.diag(pv), [0.0, 0.0, 0.0, -period]])
+    d = orbit_derivatives(oscillator, o.state[0], period, pv, directions, st, n_samples=21)
+    assert d.success, d.message
+    tau = np.linspace(0.0, 1.0, 21)
+
+    def samples(q):  # (21, 2) at t = τ T(q), the sample times moving with the period
+        return np.stack(_oscillator_orbit(q, tau * 2 * np.pi / q[3]), axis=-1)
+
+    h = 1e-6
+    fd = np.stack([(samples(pv * np.exp(h * e)) - samples(pv * np.exp(-h * e))) / (2 * h)
+                   for e in np.eye(4)], axis=-1)  # fmt: skip
+    assert np.max(np.abs(d.d_state - fd[0])) < 1e-8 * np.max(np.abs(fd[0]))
+    np.testing.assert_allclose(
+        d.samples, samples(pv), rtol=0, atol=1e-8 * np.max(np.abs(d.samples))
+    )
+    assert np.max(np.abs(d.d_samples - fd)) < 1e-8 * np.max(np.abs(fd))
+    assert d.closure < 1e-7  # M dy* + ∂Φ/∂p d = dy* on the second pass
+    rho, d_rho = floquet_modulus_derivative(d.monodromy, d.d_monodromy)
+    decay = pv[1] * pv[0] * period  # ζωT
+    assert rho == pytest.approx(np.exp(-decay), rel=1e-8)
+    # ∂ log ρ/∂ log (ω, ζ, F, Ω) = (−ζωT, −ζωT, 0, +ζωT)
+    np.testing.assert_allclose(d_rho / rho, [-decay, -decay, 0.0, decay], rtol=1e-7, atol=1e-9)
+    ds = d.to_xarray()
+    assert ds["d_monodromy"].shape == (4, 2, 2) and ds.attrs["status"] == "success"
+    # an undamped oscillator whose free motion (4 Hz) is also T-periodic: M = I, no
+    # isolated orbit, and a result that says so
+    undamped = np.array([2 * np.pi * 4, 0.0, 1.0, pv[3]])
+    bad = orbit_derivatives(oscillator, o.state[0], period, undamped, directions, st)
+    assert not bad.success and "singular" in bad.message
+    with pytest.raises(ValueError, match="directions"):
+        orbit_derivatives(oscillator, o.state[0], period, pv, directions[:3], st)
+
+
 def test_failures_are_results_and_bad_arguments_raise(oscillator):
     t, y, p = ca.SX.sym("t"), ca.SX.sym("y", 1), ca.SX.sym("p", 1)
     blow_up = OdeEquations(t, y, p, p[0] * y**2, ("y",), ("k",))  # y = 1/(1 − t): t = 1

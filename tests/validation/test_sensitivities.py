@@ -99,18 +99,20 @@ def test_files_reload_with_the_printed_numbers(hybrid_sensitivity):
 
 def test_floquet_modulus_derivative_equals_central_differences(hybrid_sensitivity):
     """The largest Floquet multiplier modulus of hybrid-actuator's steady orbit (a damped
-    pair: the actuator's δ1 and its rate) differentiated to the same keys — the
-    monodromy along (dy*/dp, e_k) by second-order forward mode, then the eigenvalue's
-    first-order perturbation — against central differences of the multipliers of the full
-    solve; the other metrics as in the CLI's call (same compiled program). Named
-    explicitly: it is not in the default set. Criterion 1e-3 relative per entry, measured
-    2026-12-24 at most 3.4e-4 (frequency: 7.0351 against 7.0375): the monodromy
-    carries the Jacobian of the quasi-steady drag's |w|w, whose second derivative (in
-    dM/dp) is a sign that flips at each stroke reversal, and this stage is forward mode
-    through the integrator (the orbit's steps, the tangents' own error not controlled,
-    unlike the first-order ones above), all of it at the design's rtol × 1e-2; on a
-    smooth system the same rule meets the closed form to 1e-7
-    (tests/unit/test_sensitivity.py)."""
+    pair: the actuator's δ1 and its rate) differentiated to the same keys on the CasADi
+    engine — the monodromy along (dy*/dp, e_k) by CVODES forward sensitivities of the
+    variational equations, under the orbit's step control, then the eigenvalue's
+    first-order perturbation — against central differences of the engine's multipliers
+    of the full solve; the other metrics as in the CLI's call (same compiled program).
+    Named explicitly: it is not in the default set. Criterion 1e-4 relative per entry,
+    measured 2026-12-25 at most 2.7e-5 (frequency: 7.03409 against 7.03390; the
+    differences' own error, a multiplier's integration error over the step h = 1e-4:
+    differences of the engine's orbits at rtol 1e-12 meet the exact values to 1e-6).
+    Before, through JAX (forward over forward mode, the tangents' error not controlled)
+    and against JAX's multipliers, it was 1.9e-3 at 1e-2 of the design's tolerances and
+    moved with any rounding change in the equations (7.0351 on 2026-12-24, 7.0241 a day
+    later); on a smooth system the rule meets the closed form to 1e-7
+    (tests/unit/test_engine.py, tests/unit/test_sensitivity.py)."""
     import tomllib
 
     from wingbeat.cases import CASES
@@ -129,7 +131,7 @@ def test_floquet_modulus_derivative_equals_central_differences(hybrid_sensitivit
     assert res.value[i] == pytest.approx(res.max_floquet_multiplier, rel=1e-12)
     assert 0 < res.value[i] < 1
     exact, diff = res.log_sensitivity[i], res.difference_log_sensitivity[i]
-    assert np.all(np.abs(exact - diff) <= 1e-3 * np.abs(diff)), (exact, diff)
+    assert np.all(np.abs(exact - diff) <= 1e-4 * np.abs(diff)), (exact, diff)
     # the other rows are the CLI's (the default call's) numbers
     for j, name in enumerate(default):
         np.testing.assert_allclose(res.jacobian[j], _nan(summary["metrics"][j]["derivative_si"]),

@@ -83,6 +83,8 @@ class IntegratorSettings:
             "show_eval_warnings": False,
             # the integrator's own Jacobians: CasADi's AD, not the C compiler
             "der_options": {"jit": False},
+            # forward derivatives (sensitivities) under the same error control as the state
+            "fsens_err_con": True,
         }
 
 

@@ -37,7 +37,7 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -629,17 +629,28 @@ def design_sensitivities(
                               atol=solver.absolute_tolerance * FLOQUET_TOLERANCE_FACTOR)  # fmt: skip
     say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
+    from wingbeat.studies.steady import engine_structure
+
+    # the Floquet modulus's derivative on the engine where the structure is ported (its
+    # second-order tangents under CVODES's step control), else JAX's forward-over-forward
+    on_engine = floquet and engine_structure(base) is not None
     res = metric_sensitivities(
         expansion, jnp.asarray(prob.p0), metric,
         base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
         transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
-        options=options, data=expansion.data(), floquet=floquet, floquet_options=tight,
+        options=options, data=expansion.data(), floquet=floquet and not on_engine,
+        floquet_options=tight,
     )  # fmt: skip
+    if on_engine and res.success:
+        say("Floquet modulus derivative (CasADi engine)")
+        res = replace(
+            res, floquet_modulus_jacobian=_engine_floquet_jacobian(expansion, prob.p0,
+                                                                   res.state, tight))  # fmt: skip
     diff = None
     if check and res.success:
         diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units,
                             len(prob.metrics), prob.source, difference_step, say,
-                            _steady_evaluator(metric, core, prob.metrics))  # fmt: skip
+                            _steady_evaluator(metric, core, prob.metrics, on_engine))  # fmt: skip
     mult = float(np.max(np.abs(res.floquet_multipliers))) if res.success else float("nan")
     value, jac = _in_order(prob.metrics, core, res, mult)
     kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and value[i] == 0]
@@ -656,6 +667,51 @@ def design_sensitivities(
         period=res.period, elapsed=time.perf_counter() - t0, success=res.success,
         message=CONVERGED if res.success else res.message,
     )  # fmt: skip
+
+
+def _engine_floquet_jacobian(expansion, p0, y_guess, tight) -> np.ndarray:
+    """d ρ/d key [per SI unit of each key] of the largest Floquet multiplier modulus ρ on
+    the CasADi engine (:func:`wingbeat.engine.sensitivity.orbit_derivatives`): the orbit
+    refined at ``tight`` from ``y_guess``, the monodromy's derivative along
+    (dy*/d log p_k, d(θ, T)/d log p_k) with its tangents under CVODES's step control, then
+    the eigenvalue's first-order perturbation; NaN where the orbit is not found.
+
+    The engine's parameter directions are exact: the expansion is affine in the keys, so
+    ``θ(p₀ + s e_k) − θ(p₀)`` over ``s`` is ∂θ/∂p_k (to rounding); the period, not affine
+    in a frequency, is differentiated by JAX's forward mode through the expansion."""
+    import jax
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.sensitivity import floquet_modulus_derivative
+    from wingbeat.engine import IntegratorSettings, periodic_steady_state
+    from wingbeat.engine.sensitivity import orbit_derivatives
+    from wingbeat.studies.steady import engine_structure
+
+    data = expansion.data()
+    p0 = np.asarray(p0, dtype=float)
+    system0 = expansion(p0, data)
+    eq, theta0 = engine_structure(system0)
+    period = float(system0.period)
+    scale = np.where(p0 != 0, np.abs(p0), 1.0)
+    directions = np.empty((theta0.size + 1, p0.size))
+    for k in range(p0.size):
+        q = p0.copy()
+        q[k] += scale[k]
+        _, theta_k = engine_structure(expansion(q, data))
+        directions[:-1, k] = theta_k - theta0
+        e_k = jnp.zeros(p0.size).at[k].set(scale[k])
+        directions[-1, k] = float(jax.jvp(lambda x: expansion(x, data).period,
+                                          (jnp.asarray(p0),), (e_k,))[1])  # fmt: skip
+    settings = IntegratorSettings(rtol=tight.rtol, atol=tight.atol)
+    orbit = periodic_steady_state(eq, period, theta0, y_guess=np.asarray(y_guess),
+                                  transient_periods=0, n_samples=2, settings=settings)  # fmt: skip
+    if not orbit.success:
+        return np.full(p0.size, np.nan)
+    der = orbit_derivatives(eq, orbit.state[0], period, theta0, directions, settings)
+    if not der.success:
+        return np.full(p0.size, np.nan)
+    _, d_rho = floquet_modulus_derivative(der.monodromy, der.d_monodromy)
+    return d_rho / scale
 
 
 def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
@@ -682,9 +738,10 @@ def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
 
 
 FLOQUET_TOLERANCE_FACTOR = 1e-2
-"""The Floquet modulus's derivative (second-order forward mode through the period map,
-whose steps are the orbit's: their error is not controlled) is taken at the design's
-``rtol`` and ``atol`` times this factor. The first-order derivatives need no such factor:
+"""The Floquet modulus's derivative is taken at the design's ``rtol`` and ``atol`` times
+this factor: on the engine (ported structures) with its tangents under CVODES's step
+control, else by JAX's second-order forward mode through the period map, whose steps are
+the orbit's (their error not controlled). The first-order derivatives need no such factor:
 their tangents are integrated under the orbit's own step control, at the design's
 tolerances (docs/models.md section 32)."""
 
@@ -711,15 +768,21 @@ def _in_order(names, core, res, mult):
     return value, jac
 
 
-def _steady_evaluator(metric, core, names):
-    """``evaluate`` for :func:`_differences` of a forced design: solved as ``wingbeat run``
-    solves it, at the design's tolerances × :data:`CHECK_TOLERANCE_FACTOR`, then the
-    metric vector (rows ``core``) and the Floquet modulus, as ``names``."""
+def _steady_evaluator(metric, core, names, floquet_on_engine=False):
+    """``evaluate`` for :func:`_differences` of a forced design: solved at the design's
+    tolerances × :data:`CHECK_TOLERANCE_FACTOR` by the solver the derivatives went
+    through, then the metric vector (rows ``core``) and the Floquet modulus, as ``names``.
+
+    The metrics' solve is JAX's; the Floquet modulus is the engine's when its derivative
+    was (``floquet_on_engine``): JAX's monodromy is forward mode through the integrator
+    with its tangents' error not controlled, so its multipliers carry an error that
+    central differences divide by the step (hybrid-actuator: d log ρ/d log f 7.0376 from
+    JAX's, 7.03409 from the engine's multipliers, whose exact derivative is 7.03409)."""
     import equinox as eqx
     import jax.numpy as jnp
 
     from wingbeat.analysis.periodic import arrays_as_leaves
-    from wingbeat.studies.steady import solve
+    from wingbeat.studies.steady import engine_solve, engine_structure, solve
 
     compiled = eqx.filter_jit(metric)
 
@@ -734,7 +797,14 @@ def _steady_evaluator(metric, core, names):
         if not sol.success:
             return None
         m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))
-        rho = float(np.max(np.abs(sol.floquet_multipliers)))
+        mults = sol.floquet_multipliers
+        if floquet_on_engine and FLOQUET in names:
+            eq, p = engine_structure(system)
+            on = engine_solve(system, tight, eq, p)
+            if not on.success:
+                return None
+            mults = on.floquet_multipliers
+        rho = float(np.max(np.abs(mults)))
         return np.array([rho if n == FLOQUET else m[core.index(n)] for n in names])
 
     return evaluate

@@ -13,23 +13,15 @@ import numpy as np
 
 from wingbeat.analysis.periodic import PeriodicSolution, periodic_orbit, periodic_steady_state
 
-__all__ = ["engine_equations", "solve"]
+__all__ = ["engine_equations", "engine_solve", "engine_structure", "solve"]
 
 
-def engine_equations(system):
-    """``(equations, parameters)`` of ``system`` on the CasADi engine, or None if its
-    structure is not ported yet (then the JAX solvers take it)."""
+def engine_structure(system):
+    """``(equations, parameters)`` of ``system``'s structure on the CasADi engine, or None
+    if it is not ported (whether or not the run path takes it, :func:`engine_equations`)."""
     from wingbeat.dynamics.flapping import FlappingSystem
 
     if type(system) is not FlappingSystem:
-        return None
-    from wingbeat.dynamics.hybrid import HybridKinematics
-
-    # kept on JAX for now although its equations are ported (tests/unit/test_engine_hybrid.py):
-    # its sensitivity check (the Floquet modulus's derivative through JAX against central
-    # differences, tests/validation/test_sensitivities.py) missed 1e-3 with the run's
-    # orbit from the engine; it moves when the sensitivities do
-    if type(system.kinematics) is HybridKinematics:
         return None
     from wingbeat.dynamics.flapping_equations import (
         NotPorted,
@@ -43,7 +35,23 @@ def engine_equations(system):
         return None
 
 
-def _engine_solve(system, solver, eq, p) -> PeriodicSolution:
+def engine_equations(system):
+    """``(equations, parameters)`` of ``system`` on the CasADi engine for the run path, or
+    None if its structure is not ported yet (then the JAX solvers take it)."""
+    from wingbeat.dynamics.hybrid import HybridKinematics
+
+    # kept on JAX for now although its equations are ported (tests/unit/test_engine_hybrid.py):
+    # its first-order sensitivity checks (through JAX against central differences of the
+    # JAX solve) want the run's orbit from the same solver; it moves when they do
+    if type(getattr(system, "kinematics", None)) is HybridKinematics:
+        return None
+    return engine_structure(system)
+
+
+def engine_solve(system, solver, eq, p) -> PeriodicSolution:
+    """The periodic steady state of a forced ``system`` on the engine (``eq``, ``p`` from
+    :func:`engine_structure`) at ``solver``'s tolerances, transient from the system's
+    initial state [SI]."""
     from wingbeat.engine import IntegratorSettings, periodic_steady_state
 
     settings = IntegratorSettings(rtol=solver.rtol, atol=solver.absolute_tolerance)
@@ -77,5 +85,5 @@ def solve(system, solver, engine: bool = True) -> PeriodicSolution:
                               shift=jnp.asarray(system.shift), **kw)  # fmt: skip
     built = engine_equations(system) if engine else None
     if built is not None:
-        return _engine_solve(system, solver, *built)
+        return engine_solve(system, solver, *built)
     return periodic_steady_state(system, system.initial_state(), **kw)
