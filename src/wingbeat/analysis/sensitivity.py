@@ -703,7 +703,7 @@ def metric_sensitivities(
         if np.all(np.isfinite(mults)) and np.min(np.abs(mults - 1.0)) <= options.singular_tolerance:
             # every start near a continuum of periodic orbits: Newton's Jacobian M − I
             # is singular, which is why the shooting failed
-            return failed(f"no steady state: {_singular(mults)}", mult=mults)
+            return failed(f"no steady state: {singular_message(mults)}", mult=mults)
         return failed(f"no steady state: {pre.message}")
     y_start = jnp.asarray(pre.state[0])
     # Newton's scale: each component's magnitude over the orbit (floored), not at t = 0
@@ -722,7 +722,7 @@ def metric_sensitivities(
         if not np.all(np.isfinite(mults)) or dist > options.singular_tolerance:
             msg = f"shooting did not converge on the scaled-time flow (residual {res:.2e})"
         else:
-            msg = _singular(mults)
+            msg = singular_message(mults)
         return failed(msg, value.size, mults, res, iters)
     if not bool(samp_ok):
         return failed("sampling the steady period failed (step limit or non-finite state)",
@@ -757,7 +757,9 @@ def _metric_names(metric_names, n_k):
     return names
 
 
-def _singular(mults):
+def singular_message(mults) -> str:
+    """Why a steady state has no derivative: the Floquet multiplier nearest 1 and its
+    distance (``mults``: complex multipliers [-])."""
     dist = np.abs(mults - 1.0)
     near = mults[np.argmin(dist)]
     return (

@@ -37,7 +37,7 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -633,19 +633,17 @@ def design_sensitivities(
 
     # the Floquet modulus's derivative on the engine where the structure is ported (its
     # second-order tangents under CVODES's step control), else JAX's forward-over-forward
-    on_engine = floquet and engine_structure(base) is not None
-    res = metric_sensitivities(
-        expansion, jnp.asarray(prob.p0), metric,
-        base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
-        transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
-        options=options, data=expansion.data(), floquet=floquet and not on_engine,
-        floquet_options=tight,
-    )  # fmt: skip
-    if on_engine and res.success:
-        say("Floquet modulus derivative (CasADi engine)")
-        res = replace(
-            res, floquet_modulus_jacobian=_engine_floquet_jacobian(expansion, prob.p0,
-                                                                   res.state, tight))  # fmt: skip
+    on_engine = engine_structure(base) is not None
+    if on_engine:
+        res = _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
+                                           floquet, tight, say)  # fmt: skip
+    else:
+        res = metric_sensitivities(
+            expansion, jnp.asarray(prob.p0), metric,
+            base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
+            transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
+            options=options, data=expansion.data(), floquet=floquet, floquet_options=tight,
+        )  # fmt: skip
     diff = None
     if check and res.success:
         diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units,
@@ -669,29 +667,19 @@ def design_sensitivities(
     )  # fmt: skip
 
 
-def _engine_floquet_jacobian(expansion, p0, y_guess, tight) -> np.ndarray:
-    """d ρ/d key [per SI unit of each key] of the largest Floquet multiplier modulus ρ on
-    the CasADi engine (:func:`wingbeat.engine.sensitivity.orbit_derivatives`): the orbit
-    refined at ``tight`` from ``y_guess``, the monodromy's derivative along
-    (dy*/d log p_k, d(θ, T)/d log p_k) with its tangents under CVODES's step control, then
-    the eigenvalue's first-order perturbation; NaN where the orbit is not found.
+def _engine_directions(expansion, p0, theta0):
+    """``(scale, D)``: each key's magnitude |p₀_k| (1 where 0) and the engine's parameter
+    directions per log-key, D (n_θ + 1, n_keys), the period's row last.
 
-    The engine's parameter directions are exact: the expansion is affine in the keys, so
-    ``θ(p₀ + s e_k) − θ(p₀)`` over ``s`` is ∂θ/∂p_k (to rounding); the period, not affine
-    in a frequency, is differentiated by JAX's forward mode through the expansion."""
+    Exact: the expansion is affine in the keys, so ``θ(p₀ + s e_k) − θ(p₀)`` over ``s`` is
+    ∂θ/∂p_k (to rounding); the period, not affine in a frequency, is differentiated by
+    JAX's forward mode through the expansion."""
     import jax
     import jax.numpy as jnp
 
-    from wingbeat.analysis.sensitivity import floquet_modulus_derivative
-    from wingbeat.engine import IntegratorSettings, periodic_steady_state
-    from wingbeat.engine.sensitivity import orbit_derivatives
     from wingbeat.studies.steady import engine_structure
 
     data = expansion.data()
-    p0 = np.asarray(p0, dtype=float)
-    system0 = expansion(p0, data)
-    eq, theta0 = engine_structure(system0)
-    period = float(system0.period)
     scale = np.where(p0 != 0, np.abs(p0), 1.0)
     directions = np.empty((theta0.size + 1, p0.size))
     for k in range(p0.size):
@@ -702,16 +690,113 @@ def _engine_floquet_jacobian(expansion, p0, y_guess, tight) -> np.ndarray:
         e_k = jnp.zeros(p0.size).at[k].set(scale[k])
         directions[-1, k] = float(jax.jvp(lambda x: expansion(x, data).period,
                                           (jnp.asarray(p0),), (e_k,))[1])  # fmt: skip
-    settings = IntegratorSettings(rtol=tight.rtol, atol=tight.atol)
-    orbit = periodic_steady_state(eq, period, theta0, y_guess=np.asarray(y_guess),
-                                  transient_periods=0, n_samples=2, settings=settings)  # fmt: skip
+    return scale, directions
+
+
+def _metric_jvp(expansion, metric, p0, data, ys, d_ys, scale):
+    """``(value (n_k,), d value/d log p (n_k, n_keys))`` of ``metric`` on the samples ``ys``
+    (n, m) with their tangents ``d_ys`` (n, m, n_keys) at fixed τ, by JAX's forward mode
+    through the metric alone (its explicit dependence on the keys and on the sample
+    times t = τ T(p)). One compilation per (structure, metric)."""
+    import jax
+    import jax.numpy as jnp
+
+    s = jnp.linspace(0.0, 1.0, ys.shape[0])
+
+    def of(q, yy):
+        system = expansion(q, data)
+        return jnp.atleast_1d(jnp.asarray(metric(system, s * system.period, yy), dtype=float))
+
+    def along(dq, dy):
+        return jax.jvp(of, (p0, ys), (dq, dy))
+
+    return jax.vmap(along, in_axes=(1, 2), out_axes=(None, 1))(jnp.diag(scale), d_ys)
+
+
+def _engine_metric_sensitivities(prob, expansion, metric, core, solver, options, floquet,
+                                 tight, say):  # fmt: skip
+    """:class:`~wingbeat.analysis.sensitivity.MetricSensitivities` of a structure the
+    CasADi engine has: its steady orbit at the design's tolerances, the orbit's and
+    samples' derivatives per log-key by CVODES forward sensitivities under the orbit's
+    step control and the implicit function rule
+    (:func:`wingbeat.engine.sensitivity.orbit_derivatives`), the metric's Jacobian by
+    forward mode through the metric on those samples; with ``floquet``, the largest
+    multiplier modulus's derivative from the monodromy's, at ``tight``."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from wingbeat.analysis.sensitivity import (
+        MetricSensitivities,
+        floquet_modulus_derivative,
+        singular_message,
+    )
+    from wingbeat.engine import IntegratorSettings, orbit_derivatives, periodic_steady_state
+    from wingbeat.studies.steady import engine_structure
+
+    data = expansion.data()
+    p0 = np.asarray(prob.p0, dtype=float)
+    system0 = expansion(p0, data)
+    eq, theta0 = engine_structure(system0)
+    period = float(system0.period)
+    m, n_k, n_p = eq.n_states, len(core), p0.size
+
+    def failed(message, mults=None, res=np.nan, iters=0):
+        return MetricSensitivities(
+            names=prob.keys, units=prob.si_units, params=p0, metric_names=core,
+            metric_units=("",) * n_k, value=np.full(n_k, np.nan),
+            jacobian=np.full((n_k, n_p), np.nan), log_sensitivity=np.full((n_k, n_p), np.nan),
+            state=np.full(m, np.nan), state_jacobian=np.full((m, n_p), np.nan),
+            period=period, floquet_multipliers=np.full(m, np.nan + 0j) if mults is None
+            else mults, residual=float(res), iterations=int(iters), success=False,
+            message=message,
+        )  # fmt: skip
+
+    scale, directions = _engine_directions(expansion, p0, theta0)
+    settings = IntegratorSettings(rtol=options.rtol, atol=options.atol)
+    orbit = periodic_steady_state(
+        eq, period, theta0, y_guess=np.asarray(system0.initial_state(), dtype=float),
+        transient_periods=max(int(solver.transient_periods), 1), n_samples=2,
+        settings=settings,
+    )  # fmt: skip
     if not orbit.success:
-        return np.full(p0.size, np.nan)
-    der = orbit_derivatives(eq, orbit.state[0], period, theta0, directions, settings)
+        return failed(f"no steady state: {orbit.message}")
+    mults = orbit.floquet_multipliers
+    if np.min(np.abs(mults - 1.0)) <= options.singular_tolerance:
+        return failed(f"no steady state: {singular_message(mults)}", mults)
+    say("derivatives of the steady orbit (CasADi engine)")
+    der = orbit_derivatives(eq, orbit.state[0], period, theta0, directions, settings,
+                            n_samples=int(solver.samples_per_period))  # fmt: skip
     if not der.success:
-        return np.full(p0.size, np.nan)
-    _, d_rho = floquet_modulus_derivative(der.monodromy, der.d_monodromy)
-    return d_rho / scale
+        return failed(der.message, mults, orbit.residual, orbit.iterations)
+    value, d_value = eqx.filter_jit(_metric_jvp)(
+        expansion, metric, jnp.asarray(p0), data, jnp.asarray(der.samples),
+        jnp.asarray(der.d_samples), jnp.asarray(scale),
+    )  # fmt: skip
+    value, jac = np.asarray(value, dtype=float), np.asarray(d_value, dtype=float) / scale
+    if not (np.all(np.isfinite(value)) and np.all(np.isfinite(jac))):
+        return failed("the metric or its derivative is not finite at the steady state",
+                      mults, orbit.residual, orbit.iterations)  # fmt: skip
+    d_rho = None
+    if floquet:
+        say("Floquet modulus derivative (CasADi engine)")
+        fine = IntegratorSettings(rtol=tight.rtol, atol=tight.atol)
+        refined = periodic_steady_state(eq, period, theta0, y_guess=orbit.state[0],
+                                        transient_periods=0, n_samples=2, settings=fine)  # fmt: skip
+        second = (orbit_derivatives(eq, refined.state[0], period, theta0, directions, fine)
+                  if refined.success else None)  # fmt: skip
+        if second is None or not second.success:
+            d_rho = np.full(n_p, np.nan)
+        else:
+            d_rho = floquet_modulus_derivative(second.monodromy, second.d_monodromy)[1] / scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_s = np.where(value[:, None] != 0, jac * p0[None, :] / value[:, None], np.nan)
+    return MetricSensitivities(
+        names=prob.keys, units=prob.si_units, params=p0, metric_names=core,
+        metric_units=("",) * n_k, value=value, jacobian=jac, log_sensitivity=log_s,
+        state=orbit.state[0], state_jacobian=der.d_state / scale, period=period,
+        floquet_multipliers=mults, residual=orbit.residual, iterations=orbit.iterations,
+        success=True, message=CONVERGED, floquet_modulus_jacobian=d_rho,
+    )  # fmt: skip
 
 
 def _differences(data, keys, values, units, n_k, source, h, say, evaluate):
