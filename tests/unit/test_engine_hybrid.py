@@ -76,10 +76,12 @@ def test_one_equation_set_per_structure(case):
     # the control position is a parameter, not a constant of the equations
     names = eqs["correlated_design"].parameter_names
     assert "kinematics.delta2" in names and "drives[0].frequency" in names
-    # the run keeps this structure on JAX until the sensitivities move (studies.steady)
+    # the run takes this structure to the engine (studies.steady), with the design's numbers
     from wingbeat.studies.steady import engine_equations
 
-    assert engine_equations(d.system) is None
+    eq, p = engine_equations(d.system)
+    assert eq is eqs["correlated_design"]
+    np.testing.assert_array_equal(p, systems["correlated_design"][2])
 
 
 def test_equations_equal_the_recorded_jax_ones(case, reference):

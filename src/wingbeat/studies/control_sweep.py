@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat.analysis.periodic import arrays_as_leaves, periodic_steady_state_batch
+from wingbeat.analysis.periodic import arrays_as_leaves
 from wingbeat.design.vehicle import (
     ResolvedVehicle,
     VehicleDesign,
@@ -24,6 +24,7 @@ from wingbeat.design.vehicle import (
 )
 from wingbeat.mechanisms.hybrid_transmission import HybridTransmission, finio_eq1
 from wingbeat.studies.flapping_cycle import YAW, FlappingCycle, flapping_cycle
+from wingbeat.studies.steady import steady_states
 
 __all__ = [
     "ControlSweepRun",
@@ -95,21 +96,17 @@ def system_at(design: VehicleDesign, frequency: float, delta2: float):
     return build_system(design.model_copy(update={"drive": drive, "transmission": tr}))
 
 
-def solve_cycles(models, solver) -> list[FlappingCycle]:
-    """Periodic steady states of models of one structure in one batched solve.
-
-    :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` with a design's
-    ``[solver]`` settings (one compilation, ``vmap`` over the models), from rest.
-    """
+def solve_cycles(models, solver, progress=None) -> list[FlappingCycle]:
+    """Periodic steady states of models of one structure, each from rest, with a design's
+    ``[solver]`` settings (:func:`wingbeat.studies.steady.steady_states`: on the CasADi
+    engine where the structure is ported). ``progress`` (callable(str)) hears how far the
+    solves are."""
     models = [arrays_as_leaves(m) for m in models]
-    sols = periodic_steady_state_batch(
-        models,
-        models[0].initial_state(),
-        transient_periods=solver.transient_periods,
-        n_samples=solver.samples_per_period,
-        rtol=solver.rtol,
-        atol=solver.absolute_tolerance,
-    )
+    sols = steady_states(
+        models, models[0].initial_state(), transient_periods=solver.transient_periods,
+        n_samples=solver.samples_per_period, rtol=solver.rtol,
+        atol=solver.absolute_tolerance, progress=progress,
+    )  # fmt: skip
     return [flapping_cycle(m, sol) for m, sol in zip(models, sols, strict=True)]
 
 
@@ -175,11 +172,12 @@ def run_control_sweep(resolved: ResolvedVehicle, progress=None) -> ControlSweepR
     mult = np.full(shape, np.nan)
     # every frequency × δ2 point and the design-frequency points: one batched solve
     grid = [(i, j) for j in range(len(d2s)) for i in range(len(freqs))]
-    say(f"sweep: {len(grid)} + {len(d2s)} steady states in one batch")
+    say(f"sweep: {len(grid)} + {len(d2s)} steady states")
     f0 = d.drive.frequency
     cycles = solve_cycles(
         [system_at(d, freqs[i], d2s[j]) for i, j in grid] + [system_at(d, f0, v) for v in d2s],
         d.solver,
+        say,
     )
     for (i, j), c in zip(grid, cycles, strict=False):
         ok[i, j], msg[i, j] = c.success, c.message
@@ -194,7 +192,7 @@ def run_control_sweep(resolved: ResolvedVehicle, progress=None) -> ControlSweepR
     if d.studies.passive_comparison is not None:
         say("passive-rotation comparison")
         other = passive_comparison_design(d)
-        found = solve_cycles([system_at(other, f0, v) for v in d2s], d.solver)
+        found = solve_cycles([system_at(other, f0, v) for v in d2s], d.solver, say)
         compared = {delta2_key(v): c for v, c in zip(d2s, found, strict=True)}
     return ControlSweepRun(
         resolved, *kin, freqs, d2s, pp, d1a, lift, torque, ok, msg, mult, own, compared,

@@ -629,11 +629,11 @@ def design_sensitivities(
                               atol=solver.absolute_tolerance * FLOQUET_TOLERANCE_FACTOR)  # fmt: skip
     say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
-    from wingbeat.studies.steady import engine_structure
+    from wingbeat.studies.steady import engine_equations
 
     # the Floquet modulus's derivative on the engine where the structure is ported (its
     # second-order tangents under CVODES's step control), else JAX's forward-over-forward
-    on_engine = engine_structure(base) is not None
+    on_engine = engine_equations(base) is not None
     if on_engine:
         res = _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
                                            floquet, tight, say)  # fmt: skip
@@ -677,7 +677,7 @@ def _engine_directions(expansion, p0, theta0):
     import jax
     import jax.numpy as jnp
 
-    from wingbeat.studies.steady import engine_structure
+    from wingbeat.studies.steady import engine_equations
 
     data = expansion.data()
     scale = np.where(p0 != 0, np.abs(p0), 1.0)
@@ -685,7 +685,7 @@ def _engine_directions(expansion, p0, theta0):
     for k in range(p0.size):
         q = p0.copy()
         q[k] += scale[k]
-        _, theta_k = engine_structure(expansion(q, data))
+        _, theta_k = engine_equations(expansion(q, data))
         directions[:-1, k] = theta_k - theta0
         e_k = jnp.zeros(p0.size).at[k].set(scale[k])
         directions[-1, k] = float(jax.jvp(lambda x: expansion(x, data).period,
@@ -731,12 +731,12 @@ def _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
         singular_message,
     )
     from wingbeat.engine import IntegratorSettings, orbit_derivatives, periodic_steady_state
-    from wingbeat.studies.steady import engine_structure
+    from wingbeat.studies.steady import engine_equations
 
     data = expansion.data()
     p0 = np.asarray(prob.p0, dtype=float)
     system0 = expansion(p0, data)
-    eq, theta0 = engine_structure(system0)
+    eq, theta0 = engine_equations(system0)
     period = float(system0.period)
     m, n_k, n_p = eq.n_states, len(core), p0.size
 
@@ -867,7 +867,7 @@ def _steady_evaluator(metric, core, names, floquet_on_engine=False):
     import jax.numpy as jnp
 
     from wingbeat.analysis.periodic import arrays_as_leaves
-    from wingbeat.studies.steady import engine_solve, engine_structure, solve
+    from wingbeat.studies.steady import engine_equations, engine_solve, solve
 
     compiled = eqx.filter_jit(metric)
 
@@ -884,7 +884,7 @@ def _steady_evaluator(metric, core, names, floquet_on_engine=False):
         m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))
         mults = sol.floquet_multipliers
         if floquet_on_engine and FLOQUET in names:
-            eq, p = engine_structure(system)
+            eq, p = engine_equations(system)
             on = engine_solve(system, tight, eq, p)
             if not on.success:
                 return None

@@ -11,14 +11,19 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from wingbeat.analysis.periodic import PeriodicSolution, periodic_orbit, periodic_steady_state
+from wingbeat.analysis.periodic import (
+    PeriodicSolution,
+    periodic_orbit,
+    periodic_steady_state,
+    periodic_steady_state_batch,
+)
 
-__all__ = ["engine_equations", "engine_solve", "engine_structure", "solve"]
+__all__ = ["engine_equations", "engine_solve", "solve", "steady_states"]
 
 
-def engine_structure(system):
+def engine_equations(system):
     """``(equations, parameters)`` of ``system``'s structure on the CasADi engine, or None
-    if it is not ported (whether or not the run path takes it, :func:`engine_equations`)."""
+    if it is not ported yet (then the JAX solvers take it)."""
     from wingbeat.dynamics.flapping import FlappingSystem
 
     if type(system) is not FlappingSystem:
@@ -35,22 +40,9 @@ def engine_structure(system):
         return None
 
 
-def engine_equations(system):
-    """``(equations, parameters)`` of ``system`` on the CasADi engine for the run path, or
-    None if its structure is not ported yet (then the JAX solvers take it)."""
-    from wingbeat.dynamics.hybrid import HybridKinematics
-
-    # kept on JAX for now although its equations are ported (tests/unit/test_engine_hybrid.py):
-    # its first-order sensitivity checks (through JAX against central differences of the
-    # JAX solve) want the run's orbit from the same solver; it moves when they do
-    if type(getattr(system, "kinematics", None)) is HybridKinematics:
-        return None
-    return engine_structure(system)
-
-
 def engine_solve(system, solver, eq, p) -> PeriodicSolution:
     """The periodic steady state of a forced ``system`` on the engine (``eq``, ``p`` from
-    :func:`engine_structure`) at ``solver``'s tolerances, transient from the system's
+    :func:`engine_equations`) at ``solver``'s tolerances, transient from the system's
     initial state [SI]."""
     from wingbeat.engine import IntegratorSettings, periodic_steady_state
 
@@ -87,3 +79,56 @@ def solve(system, solver, engine: bool = True) -> PeriodicSolution:
     if built is not None:
         return engine_solve(system, solver, *built)
     return periodic_steady_state(system, system.initial_state(), **kw)
+
+
+def steady_states(models, y_guess, transient_periods=20, n_samples=201, rtol=1e-9,
+                  atol=1e-12, max_steps=50_000, newton_steps=20, fallback_periods=None,
+                  progress=None) -> list[PeriodicSolution]:  # fmt: skip
+    """Periodic steady states of forced models of one structure, one per model, in order.
+
+    On the CasADi engine where the structure is ported (one set of equations; each
+    model's numbers are its parameters), else
+    :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
+    ``vmap``-batched solve). The arguments are that function's: ``y_guess`` (m,) or
+    (len(models), m) starts [SI]; at least one transient period; a model whose Newton
+    fails continues its transient ``fallback_periods`` more periods (default
+    ``transient_periods``; 0: none) and tries again. ``progress`` (callable(str)) hears
+    how far the engine's solves are. Failures are results (``success``, ``message``).
+    """
+    models = list(models)
+    built = engine_equations(models[0]) if models else None
+    if built is None:
+        return periodic_steady_state_batch(
+            models, y_guess, transient_periods=transient_periods, n_samples=n_samples,
+            rtol=rtol, atol=atol, max_steps=max_steps, newton_steps=newton_steps,
+            fallback_periods=fallback_periods,
+        )  # fmt: skip
+    import time
+
+    from wingbeat.engine import IntegratorSettings
+    from wingbeat.engine import periodic_steady_state as engine_steady
+
+    say = progress or (lambda _msg: None)
+    eq = built[0]
+    n_tr = max(int(transient_periods), 1)
+    n_fb = n_tr if fallback_periods is None else int(fallback_periods)
+    starts = np.broadcast_to(np.asarray(y_guess, dtype=float),
+                             (len(models), eq.n_states))  # fmt: skip
+    settings = IntegratorSettings(rtol=rtol, atol=atol, max_steps=int(max_steps))
+    out, last = [], time.perf_counter()
+    for k, model in enumerate(models):
+        _, p = engine_equations(model)
+        for periods in (n_tr, n_tr + n_fb) if n_fb > 0 else (n_tr,):
+            o = engine_steady(eq, float(model.period), p, y_guess=starts[k],
+                              transient_periods=periods, n_samples=n_samples,
+                              settings=settings, newton_steps=newton_steps)  # fmt: skip
+            if o.success:
+                break
+        out.append(PeriodicSolution(period=o.period, time=o.time, state=o.state,
+                                    floquet_multipliers=o.floquet_multipliers,
+                                    residual=o.residual, success=o.success, message=o.message,
+                                    iterations=o.iterations))  # fmt: skip
+        if time.perf_counter() - last > 1.0:
+            say(f"steady state {k + 1} of {len(models)}")
+            last = time.perf_counter()
+    return out

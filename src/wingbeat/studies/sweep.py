@@ -8,8 +8,10 @@ A sweep takes a design (the parsed TOML table), a :class:`SweepSpec` — grid ax
    keys (as unit strings, exactly as a user would write them) and the copy is
    validated like any design file, so units and ranges are checked per point;
 2. the design's *point protocol* (:func:`point_protocol`) builds the numerical
-   model, and the points of a chunk are solved together by
-   :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
+   model, and the points of a chunk are solved by
+   :func:`~wingbeat.studies.steady.steady_states` — on the CasADi engine where the
+   structure is ported (one set of equations, each point's numbers its parameters),
+   else :func:`~wingbeat.analysis.periodic.periodic_steady_state_batch` (one compiled,
    ``vmap``-batched solve) — or, for autonomous models with their own orbit solver
    (crank drives), by the protocol's batched ``evaluate``;
 3. the protocol's metrics (jittable, SI) are evaluated on each steady period.
@@ -297,8 +299,8 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
     if it does not converge.
     """
     design = swept_design(design)
-    from wingbeat.analysis.periodic import periodic_steady_state_batch
     from wingbeat.design.load import validate
+    from wingbeat.studies.steady import engine_equations, steady_states
 
     proto = point_protocol(design)
     resolved = validate(design, "<sweep nominal>")
@@ -310,7 +312,10 @@ def nominal_start(design: dict, spec: SweepSpec) -> list[float]:
         kw.get("fallback_periods", kw["transient_periods"]),
         kw["transient_periods"],
     )
-    sol = periodic_steady_state_batch([model] * spec.chunk, proto.y_guess(model), **kw)[0]
+    # on JAX a batch of the chunk size (it shares the chunks' compilation); the engine
+    # solves one
+    batch = [model] if engine_equations(model) is not None else [model] * spec.chunk
+    sol = steady_states(batch, proto.y_guess(model), **kw)[0]
     if not sol.success:
         raise DesignError(
             "--warm-start", True, f"the nominal design has no steady state ({sol.message})",
@@ -330,8 +335,9 @@ def evaluate_chunk(
     """
     import jax.numpy as jnp
 
-    from wingbeat.analysis.periodic import periodic_steady_state_batch, stack_models
+    from wingbeat.analysis.periodic import stack_models
     from wingbeat.design.load import validate
+    from wingbeat.studies.steady import engine_equations, steady_states
 
     values = spec.point_values()[start:stop]
     n = len(values)
@@ -362,7 +368,10 @@ def evaluate_chunk(
             ]
         else:
             y0 = proto.y_guess(models[0]) if y_start is None else jnp.asarray(y_start)
-            sols = periodic_steady_state_batch(pad, y0, **solver)
+            # the engine solves the points themselves; JAX's batch the padded chunk
+            on_engine = engine_equations(models[0]) is not None
+            sols = steady_states(models if on_engine else pad, y0, **solver)
+            sols = sols + [sols[0]] * (len(pad) - len(sols))
             ts = jnp.stack([jnp.asarray(s.time) for s in sols])
             ys = jnp.stack([jnp.asarray(s.state) for s in sols])
             m = _metrics(proto.metrics, dyn, static, ts, ys)
