@@ -627,17 +627,17 @@ def design_sensitivities(
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
     tight = FixedPointOptions(rtol=solver.rtol * FLOQUET_TOLERANCE_FACTOR,
                               atol=solver.absolute_tolerance * FLOQUET_TOLERANCE_FACTOR)  # fmt: skip
+    say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
     from wingbeat.studies.steady import engine_equations
 
-    # on the engine where the structure is ported (the tangents under CVODES's step
-    # control, the metric differentiated by forward mode alone), else all through JAX
-    if engine_equations(base) is not None:
-        say("steady state on the engine; the metrics' derivative (compiling the first time)")
+    # the Floquet modulus's derivative on the engine where the structure is ported (its
+    # second-order tangents under CVODES's step control), else JAX's forward-over-forward
+    on_engine = engine_equations(base) is not None
+    if on_engine:
         res = _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
                                            floquet, tight, say)  # fmt: skip
     else:
-        say("steady state and its derivatives (compiling: a few minutes the first time)")
         res = metric_sensitivities(
             expansion, jnp.asarray(prob.p0), metric,
             base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
@@ -648,7 +648,7 @@ def design_sensitivities(
     if check and res.success:
         diff = _differences(prob.data, prob.keys, prob.key_values, prob.key_units,
                             len(prob.metrics), prob.source, difference_step, say,
-                            _steady_evaluator(metric, core, prob.metrics))  # fmt: skip
+                            _steady_evaluator(metric, core, prob.metrics, on_engine))  # fmt: skip
     mult = float(np.max(np.abs(res.floquet_multipliers))) if res.success else float("nan")
     value, jac = _in_order(prob.metrics, core, res, mult)
     kinked = [i for i, n in enumerate(prob.metrics) if n.startswith("rms_") and value[i] == 0]
@@ -853,22 +853,21 @@ def _in_order(names, core, res, mult):
     return value, jac
 
 
-def _steady_evaluator(metric, core, names):
+def _steady_evaluator(metric, core, names, floquet_on_engine=False):
     """``evaluate`` for :func:`_differences` of a forced design: solved at the design's
     tolerances × :data:`CHECK_TOLERANCE_FACTOR` by the solver the derivatives went
-    through (the engine for a ported structure, else JAX's), then the
-    metric vector (rows ``core``) and the Floquet modulus, as ``names``.
+    through, then the metric vector (rows ``core``) and the Floquet modulus, as ``names``.
 
-    One solver for both matters most for the Floquet modulus: JAX's monodromy is forward
-    mode through the integrator with its tangents' error not controlled, so its
-    multipliers carry an error that central differences divide by the step
-    (hybrid-actuator: d log ρ/d log f 7.0376 from JAX's multipliers, 7.03409 from the
-    engine's, whose exact derivative is 7.03409)."""
+    The metrics' solve is JAX's; the Floquet modulus is the engine's when its derivative
+    was (``floquet_on_engine``): JAX's monodromy is forward mode through the integrator
+    with its tangents' error not controlled, so its multipliers carry an error that
+    central differences divide by the step (hybrid-actuator: d log ρ/d log f 7.0376 from
+    JAX's, 7.03409 from the engine's multipliers, whose exact derivative is 7.03409)."""
     import equinox as eqx
     import jax.numpy as jnp
 
     from wingbeat.analysis.periodic import arrays_as_leaves
-    from wingbeat.studies.steady import solve
+    from wingbeat.studies.steady import engine_equations, engine_solve, solve
 
     compiled = eqx.filter_jit(metric)
 
@@ -879,11 +878,18 @@ def _steady_evaluator(metric, core, names):
             "rtol": solver.rtol * CHECK_TOLERANCE_FACTOR,
             "atol": solver.absolute_tolerance * CHECK_TOLERANCE_FACTOR,
         })  # fmt: skip
-        sol = solve(system, tight)
+        sol = solve(system, tight, engine=False)  # the solver the derivatives go through
         if not sol.success:
             return None
         m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))
-        rho = float(np.max(np.abs(sol.floquet_multipliers)))
+        mults = sol.floquet_multipliers
+        if floquet_on_engine and FLOQUET in names:
+            eq, p = engine_equations(system)
+            on = engine_solve(system, tight, eq, p)
+            if not on.success:
+                return None
+            mults = on.floquet_multipliers
+        rho = float(np.max(np.abs(mults)))
         return np.array([rho if n == FLOQUET else m[core.index(n)] for n in names])
 
     return evaluate

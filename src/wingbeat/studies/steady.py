@@ -56,9 +56,11 @@ def engine_solve(system, solver, eq, p) -> PeriodicSolution:
                             success=o.success, message=o.message, iterations=o.iterations)  # fmt: skip
 
 
-def solve(system, solver) -> PeriodicSolution:
-    """The periodic steady state of a vehicle system with the design's ``[solver]`` settings
-    (on the CasADi engine where its structure is ported, :func:`engine_equations`)."""
+def solve(system, solver, engine: bool = True) -> PeriodicSolution:
+    """The periodic steady state of a vehicle system with the design's ``[solver]`` settings.
+
+    ``engine=False`` keeps a ported system on the JAX solvers: the sensitivity check
+    differences the same solver its exact derivatives are taken through."""
     kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
               rtol=solver.rtol, atol=solver.absolute_tolerance)  # fmt: skip
     if system.autonomous:
@@ -73,7 +75,7 @@ def solve(system, solver) -> PeriodicSolution:
             )  # fmt: skip
         return periodic_orbit(system, system.initial_state(), guess,
                               shift=jnp.asarray(system.shift), **kw)  # fmt: skip
-    built = engine_equations(system)
+    built = engine_equations(system) if engine else None
     if built is not None:
         return engine_solve(system, solver, *built)
     return periodic_steady_state(system, system.initial_state(), **kw)
