@@ -179,7 +179,7 @@ class HybridTransmission(eqx.Module):
         This is the paper's "stroke amplitude" φ_tot of the kinematic model (Fig. 5);
         φ is monotonic in δ1 over the assembled range, so the extremes are the ends.
         """
-        a = jnp.asarray(delta1_amplitude, dtype=float)
+        a = xp.asarray(delta1_amplitude, dtype=float)
         return self.stroke_angles(a, delta2) - self.stroke_angles(-a, delta2)
 
     def check_assembly(
@@ -199,7 +199,7 @@ class HybridTransmission(eqx.Module):
         d1 = np.linspace(*concrete(delta1_range), n)
         d2 = np.linspace(*concrete(delta2_range), max(n // 4, 2))
         g1, g2 = np.meshgrid(d1, d2, indexing="ij")
-        m = concrete(self.assembly_margin(jnp.asarray(g1), jnp.asarray(g2)))
+        m = np.asarray(concrete(self.assembly_margin(g1, g2)), dtype=float)  # numpy: no JAX
         m = np.where(np.isfinite(m), m, -1.0)
         if (m < margin).any():
             i, j = np.unravel_index(np.argmin(m), m.shape)
