@@ -431,6 +431,24 @@ class MetricSensitivities(Status):
     message: str
     floquet_modulus_jacobian: np.ndarray | None = None
 
+    @classmethod
+    def failure(cls, message, *, names, units, params, metric_names, metric_units, n_states,
+                period, floquet_multipliers=None, residual=np.nan, iterations=0):  # fmt: skip
+        """A failed result: NaN values, derivatives and state, the reason in ``message``
+        (``n_states`` m; the multipliers NaN unless given)."""
+        n_k, n_p = len(metric_names), len(params)
+        mults = floquet_multipliers
+        return cls(
+            names=tuple(names), units=tuple(units), params=np.asarray(params, dtype=float),
+            metric_names=tuple(metric_names), metric_units=tuple(metric_units),
+            value=np.full(n_k, np.nan), jacobian=np.full((n_k, n_p), np.nan),
+            log_sensitivity=np.full((n_k, n_p), np.nan), state=np.full(n_states, np.nan),
+            state_jacobian=np.full((n_states, n_p), np.nan), period=float(period),
+            floquet_multipliers=np.full(n_states, np.nan, complex) if mults is None else mults,
+            residual=float(residual), iterations=int(iterations), success=False,
+            message=message,
+        )  # fmt: skip
+
     def to_xarray(self) -> xr.Dataset:
         """Dataset over ``metric`` × ``parameter`` (and ``state``), units as attributes."""
         coords = {
@@ -683,14 +701,10 @@ def metric_sensitivities(
     def failed(message, n_k=None, mult=None, res=np.nan, iters=0):
         n_k = len(metric_names) if metric_names is not None else (n_k or 1)
         mnames = _metric_names(metric_names, n_k)
-        return MetricSensitivities(
-            names=pnames, units=punits, params=flat, metric_names=mnames,
-            metric_units=_units(metric_units, mnames, "metric_units"),
-            value=np.full(n_k, np.nan), jacobian=np.full((n_k, flat.size), np.nan),
-            log_sensitivity=np.full((n_k, flat.size), np.nan), state=np.full(m, np.nan),
-            state_jacobian=np.full((m, flat.size), np.nan), period=period,
-            floquet_multipliers=np.full(m, np.nan, complex) if mult is None else mult,
-            residual=float(res), iterations=int(iters), success=False, message=message,
+        return MetricSensitivities.failure(
+            message, names=pnames, units=punits, params=flat, metric_names=mnames,
+            metric_units=_units(metric_units, mnames, "metric_units"), n_states=m,
+            period=period, floquet_multipliers=mult, residual=res, iterations=iters,
         )  # fmt: skip
 
     pre = periodic_steady_state(

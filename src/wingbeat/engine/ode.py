@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-__all__ = ["IntegratorSettings", "OdeEquations", "run_integrator"]
+__all__ = ["IntegratorSettings", "OdeEquations", "failure_reason", "run_integrator"]
 
 log = logging.getLogger(__name__)
 
@@ -35,16 +35,22 @@ _CVODES_CODES = ("CV_TOO_MUCH_WORK", "CV_CONV_FAILURE", "CV_ERR_FAILURE",
                  "CV_FIRST_RHSFUNC_ERR", "CV_RHSFUNC_FAIL", "CV_REPTD_RHSFUNC_ERR")  # fmt: skip
 
 
+def failure_reason(exc: RuntimeError) -> str:
+    """``"integration failed (…)"`` for a CasADi call that CVODES stopped: its return code
+    (e.g. ``CV_TOO_MUCH_WORK``) if the error names one, else the error's last line."""
+    text = str(exc)
+    reason = next((c for c in _CVODES_CODES if c in text),
+                  text.splitlines()[-1] if text else "CVODES failed")  # fmt: skip
+    return f"integration failed ({reason})"
+
+
 def run_integrator(F: ca.Function, x0, p):
     """``(xf, "")`` of one integrator call, or ``(None, reason)`` when CVODES stops
-    (its return code, e.g. ``CV_TOO_MUCH_WORK``) or the state is not finite."""
+    (:func:`failure_reason`) or the state is not finite."""
     try:
         out = np.asarray(F(x0=x0, p=p)["xf"])
     except RuntimeError as exc:
-        text = str(exc)
-        reason = next((c for c in _CVODES_CODES if c in text),
-                      text.splitlines()[-1] if text else "CVODES failed")  # fmt: skip
-        return None, f"integration failed ({reason})"
+        return None, failure_reason(exc)
     if not np.all(np.isfinite(out)):
         return None, "integration failed (non-finite state)"
     return out, ""

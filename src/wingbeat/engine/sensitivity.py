@@ -26,13 +26,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from wingbeat.engine.ode import IntegratorSettings, OdeEquations
+from wingbeat.engine.ode import IntegratorSettings, OdeEquations, failure_reason
+from wingbeat.engine.solve import CONVERGED, _Status
 
 __all__ = ["OrbitDerivatives", "orbit_derivatives"]
 
 
 @dataclass(frozen=True)
-class OrbitDerivatives:
+class OrbitDerivatives(_Status):
     """Derivatives of a forced periodic orbit along k parameter directions.
 
     Attributes
@@ -64,11 +65,6 @@ class OrbitDerivatives:
     settings: IntegratorSettings
     success: bool
     message: str
-
-    @property
-    def status(self) -> str:
-        """``"success"`` or ``"failed"``."""
-        return "success" if self.success else "failed"
 
     def to_xarray(self):
         """``d_state`` (state × direction) and ``d_monodromy`` as an ``xarray.Dataset``."""
@@ -169,17 +165,18 @@ def orbit_derivatives(
     G = _directional(eq, settings, k)
 
     def failed(msg):
-        nan = np.full
-        return OrbitDerivatives(y, nan((m, m), np.nan), nan((m, k), np.nan),
-                                nan((k, m, m), np.nan), float("nan"),
-                                nan((n_s, m), np.nan), nan((n_s, m, k), np.nan), d, p,
-                                float(period), settings, False, msg)  # fmt: skip
+        def nan(*shape):
+            return np.full(shape, np.nan)
+
+        return OrbitDerivatives(y, nan(m, m), nan(m, k), nan(k, m, m), float("nan"),
+                                nan(n_s, m), nan(n_s, m, k), d, p, float(period), settings,
+                                False, msg)  # fmt: skip
 
     def call(dy0):
         try:
             xf, dxf = G(y, pT, dy0, d)
         except RuntimeError as exc:
-            return None, None, f"integration failed ({str(exc).splitlines()[-1]})"
+            return None, None, failure_reason(exc)
         xf, dxf = np.asarray(xf).reshape(-1), np.asarray(dxf).reshape(m + m * m, k)
         if not (np.all(np.isfinite(xf)) and np.all(np.isfinite(dxf))):
             return None, None, "integration failed (non-finite tangents)"
@@ -205,7 +202,7 @@ def orbit_derivatives(
         try:
             xs, dxs = _sampled(eq, settings, k, n_s)(y, pT, dy, d)
         except RuntimeError as exc:
-            return failed(f"sampling failed ({str(exc).splitlines()[-1]})")
+            return failed(f"sampling: {failure_reason(exc)}")
         xs = np.asarray(xs).reshape((m, n_s - 1), order="F").T
         dxs = np.asarray(dxs).reshape((m, n_s - 1, k), order="F").transpose(1, 0, 2)
         samples = np.vstack([y, xs])
@@ -213,4 +210,4 @@ def orbit_derivatives(
         if not (np.all(np.isfinite(samples)) and np.all(np.isfinite(d_samples))):
             return failed("sampling failed (non-finite tangents)")
     return OrbitDerivatives(y, mono, dy, dmono, closure, samples, d_samples, d, p,
-                            float(period), settings, True, "converged")  # fmt: skip
+                            float(period), settings, True, CONVERGED)  # fmt: skip

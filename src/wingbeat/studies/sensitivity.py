@@ -627,17 +627,18 @@ def design_sensitivities(
     options = FixedPointOptions(rtol=solver.rtol, atol=solver.absolute_tolerance)
     tight = FixedPointOptions(rtol=solver.rtol * FLOQUET_TOLERANCE_FACTOR,
                               atol=solver.absolute_tolerance * FLOQUET_TOLERANCE_FACTOR)  # fmt: skip
-    say("steady state and its derivatives (compiling: a few minutes the first time)")
     expansion = _Expansion(base, prob.tangents, prob.p0)
     from wingbeat.studies.steady import engine_equations
 
-    # the Floquet modulus's derivative on the engine where the structure is ported (its
-    # second-order tangents under CVODES's step control), else JAX's forward-over-forward
+    # on the engine where the structure is ported (the orbit's tangents under CVODES's
+    # step control, the metrics by forward mode alone), else all of it through JAX
     on_engine = engine_equations(base) is not None
     if on_engine:
+        say("steady state on the engine, then the metrics' derivative (compiled the first time)")
         res = _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
                                            floquet, tight, say)  # fmt: skip
     else:
+        say("steady state and its derivatives (compiling: a few minutes the first time)")
         res = metric_sensitivities(
             expansion, jnp.asarray(prob.p0), metric,
             base.initial_state(), names=prob.keys, units=prob.si_units, metric_names=core,
@@ -741,14 +742,10 @@ def _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
     m, n_k, n_p = eq.n_states, len(core), p0.size
 
     def failed(message, mults=None, res=np.nan, iters=0):
-        return MetricSensitivities(
-            names=prob.keys, units=prob.si_units, params=p0, metric_names=core,
-            metric_units=("",) * n_k, value=np.full(n_k, np.nan),
-            jacobian=np.full((n_k, n_p), np.nan), log_sensitivity=np.full((n_k, n_p), np.nan),
-            state=np.full(m, np.nan), state_jacobian=np.full((m, n_p), np.nan),
-            period=period, floquet_multipliers=np.full(m, np.nan + 0j) if mults is None
-            else mults, residual=float(res), iterations=int(iters), success=False,
-            message=message,
+        return MetricSensitivities.failure(
+            message, names=prob.keys, units=prob.si_units, params=p0, metric_names=core,
+            metric_units=("",) * n_k, n_states=m, period=period, floquet_multipliers=mults,
+            residual=res, iterations=iters,
         )  # fmt: skip
 
     scale, directions = _engine_directions(expansion, p0, theta0)
@@ -765,7 +762,7 @@ def _engine_metric_sensitivities(prob, expansion, metric, core, solver, options,
         return failed(f"no steady state: {singular_message(mults)}", mults)
     say("derivatives of the steady orbit (CasADi engine)")
     der = orbit_derivatives(eq, orbit.state[0], period, theta0, directions, settings,
-                            n_samples=int(solver.samples_per_period))  # fmt: skip
+                            options.singular_tolerance, int(solver.samples_per_period))  # fmt: skip
     if not der.success:
         return failed(der.message, mults, orbit.residual, orbit.iterations)
     value, d_value = eqx.filter_jit(_metric_jvp)(
@@ -855,10 +852,11 @@ def _in_order(names, core, res, mult):
 
 def _steady_evaluator(metric, core, names, floquet_on_engine=False):
     """``evaluate`` for :func:`_differences` of a forced design: solved at the design's
-    tolerances × :data:`CHECK_TOLERANCE_FACTOR` by the solver the derivatives went
-    through, then the metric vector (rows ``core``) and the Floquet modulus, as ``names``.
+    tolerances × :data:`CHECK_TOLERANCE_FACTOR`, then the metric vector (rows ``core``)
+    and the Floquet modulus, as ``names``.
 
-    The metrics' solve is JAX's; the Floquet modulus is the engine's when its derivative
+    The metrics' solve is JAX's (differencing the engine's missed mfi-thorax's 1e-5:
+    docs/models.md section 40); the Floquet modulus is the engine's when its derivative
     was (``floquet_on_engine``): JAX's monodromy is forward mode through the integrator
     with its tangents' error not controlled, so its multipliers carry an error that
     central differences divide by the step (hybrid-actuator: d log ρ/d log f 7.0376 from
@@ -878,7 +876,7 @@ def _steady_evaluator(metric, core, names, floquet_on_engine=False):
             "rtol": solver.rtol * CHECK_TOLERANCE_FACTOR,
             "atol": solver.absolute_tolerance * CHECK_TOLERANCE_FACTOR,
         })  # fmt: skip
-        sol = solve(system, tight, engine=False)  # the solver the derivatives go through
+        sol = solve(system, tight, engine=False)
         if not sol.success:
             return None
         m = np.asarray(compiled(system, jnp.asarray(sol.time), jnp.asarray(sol.state)))

@@ -51,6 +51,11 @@ def engine_solve(system, solver, eq, p) -> PeriodicSolution:
                               y_guess=np.asarray(system.initial_state(), dtype=float),
                               transient_periods=max(int(solver.transient_periods), 1),
                               n_samples=solver.samples_per_period, settings=settings)  # fmt: skip
+    return _solution(o)
+
+
+def _solution(o) -> PeriodicSolution:
+    """The engine's ``Orbit`` as the studies' ``PeriodicSolution``."""
     return PeriodicSolution(period=o.period, time=o.time, state=o.state,
                             floquet_multipliers=o.floquet_multipliers, residual=o.residual,
                             success=o.success, message=o.message, iterations=o.iterations)  # fmt: skip
@@ -60,7 +65,8 @@ def solve(system, solver, engine: bool = True) -> PeriodicSolution:
     """The periodic steady state of a vehicle system with the design's ``[solver]`` settings.
 
     ``engine=False`` keeps a ported system on the JAX solvers: the sensitivity check
-    differences the same solver its exact derivatives are taken through."""
+    differences JAX's solve of its metrics (the engine's orbit error at tight tolerances
+    is not smooth enough in the parameters on mfi-thorax, docs/models.md section 40)."""
     kw = dict(transient_periods=solver.transient_periods, n_samples=solver.samples_per_period,
               rtol=solver.rtol, atol=solver.absolute_tolerance)  # fmt: skip
     if system.autonomous:
@@ -124,10 +130,7 @@ def steady_states(models, y_guess, transient_periods=20, n_samples=201, rtol=1e-
                               settings=settings, newton_steps=newton_steps)  # fmt: skip
             if o.success:
                 break
-        out.append(PeriodicSolution(period=o.period, time=o.time, state=o.state,
-                                    floquet_multipliers=o.floquet_multipliers,
-                                    residual=o.residual, success=o.success, message=o.message,
-                                    iterations=o.iterations))  # fmt: skip
+        out.append(_solution(o))
         if time.perf_counter() - last > 1.0:
             say(f"steady state {k + 1} of {len(models)}")
             last = time.perf_counter()
